@@ -1,0 +1,153 @@
+//! Every mode of a scene with its cones, F-feasibility and Φ_g (`ALGORITHMS.md` §4–§5; the
+//! first half of Algorithm 1, lines 1–7).
+
+use nalgebra::Vector3;
+
+use crate::cone::{Cone3, ConeError};
+use crate::enumeration::shared_grasp_modes;
+use crate::jacobian::{ContactJacobians, ModeLengthError, ModeRows};
+use crate::margin::{MarginError, PhiG, PhiGVariant, phi_g};
+use crate::mode::Mode;
+use crate::scene::Scene;
+use crate::tolerances::Tolerances;
+
+/// Settings of the wrench-space analysis.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct AnalysisSettings {
+    /// Which Φ_g definition (default: the authors').
+    pub phi_g: PhiGVariant,
+    /// Numerical tolerances.
+    pub tolerances: Tolerances,
+}
+
+/// What the cones of one mode say.
+#[derive(Debug, Clone, PartialEq)]
+pub enum ConeOutcome {
+    /// `C_m = {0}`: the mode cannot hold the object (not F-feasible).
+    Infeasible,
+    /// `C_m ≠ {0}`, with its unit extreme rays and its margin.
+    Feasible {
+        /// `C_m = C_e ∩ C_h` (paper eq. (4)).
+        intersection: Cone3,
+        /// Φ_g, or why it is undefined.
+        phi_g: Result<PhiG, MarginError>,
+    },
+    /// `C_m` contains a line: F-feasible, but without extreme rays or a margin.
+    NotPointed,
+}
+
+/// One mode's analysis.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ModeAnalysis {
+    /// The mode (environment letters first).
+    pub mode: Mode,
+    /// The rows and generators it selects.
+    pub rows: ModeRows,
+    /// `C_e^(m)`, or why it could not be built.
+    pub env_cone: Result<Cone3, ConeError>,
+    /// `C_h^(m)`, or why it could not be built.
+    pub hand_cone: Result<Cone3, ConeError>,
+    /// The verdict of the cones.
+    pub outcome: Result<ConeOutcome, ConeError>,
+}
+
+impl ModeAnalysis {
+    /// Whether `C_m ≠ {0}`.
+    pub fn f_feasible(&self) -> bool {
+        matches!(
+            self.outcome,
+            Ok(ConeOutcome::Feasible { .. } | ConeOutcome::NotPointed)
+        )
+    }
+
+    /// Φ_g, if the mode is F-feasible and the margin is defined.
+    pub fn phi_g(&self) -> Option<f64> {
+        match &self.outcome {
+            Ok(ConeOutcome::Feasible { phi_g: Ok(p), .. }) => Some(p.value),
+            _ => None,
+        }
+    }
+
+    /// `C_m`, when F-feasible and pointed.
+    pub fn intersection(&self) -> Option<&Cone3> {
+        match &self.outcome {
+            Ok(ConeOutcome::Feasible { intersection, .. }) => Some(intersection),
+            _ => None,
+        }
+    }
+
+    /// Why the mode could not be evaluated fully, in words (none for an ordinary outcome).
+    pub fn problem(&self) -> Option<String> {
+        match &self.outcome {
+            Err(e) => Some(e.to_string()),
+            Ok(ConeOutcome::NotPointed) => Some(ConeError::IntersectionNotPointed.to_string()),
+            Ok(ConeOutcome::Feasible { phi_g: Err(e), .. }) => Some(e.to_string()),
+            _ => None,
+        }
+    }
+}
+
+/// All enumerated modes of a scene, analysed, and the candidates of Algorithm 1.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ModeSet {
+    /// Every shared-grasp mode in enumeration order (§3.2).
+    pub modes: Vec<ModeAnalysis>,
+    /// Indices into `modes` of those with Φ_g > [`Tolerances::positive_margin`], in order.
+    pub candidates: Vec<usize>,
+}
+
+/// Analyses one mode: its cones, their intersection and Φ_g.
+///
+/// # Errors
+/// [`ModeLengthError`] if the mode does not have one letter per contact.
+pub fn analyze_mode(
+    jacobians: &ContactJacobians,
+    mode: &Mode,
+    settings: &AnalysisSettings,
+) -> Result<ModeAnalysis, ModeLengthError> {
+    let rows = jacobians.mode_rows(mode)?;
+    let tol = &settings.tolerances;
+    let wrenches = |g: &[crate::jacobian::Generator]| -> Vec<Vector3<f64>> {
+        g.iter().map(|g| g.wrench).collect()
+    };
+    let env_cone = Cone3::from_generators(&wrenches(&rows.env_generators), tol);
+    let hand_cone = Cone3::from_generators(&wrenches(&rows.hand_generators), tol);
+    let outcome = match (&env_cone, &hand_cone) {
+        (Ok(env), Ok(hand)) => match env.intersection(hand, tol) {
+            Ok(c) if c.is_zero() => Ok(ConeOutcome::Infeasible),
+            Ok(intersection) => Ok(ConeOutcome::Feasible {
+                phi_g: phi_g(env, hand, &intersection, settings.phi_g, tol),
+                intersection,
+            }),
+            Err(ConeError::IntersectionNotPointed) => Ok(ConeOutcome::NotPointed),
+            Err(e) => Err(e),
+        },
+        (Err(e), _) | (_, Err(e)) => Err(e.clone()),
+    };
+    Ok(ModeAnalysis {
+        mode: mode.clone(),
+        rows,
+        env_cone,
+        hand_cone,
+        outcome,
+    })
+}
+
+/// Enumerates the shared-grasp modes of `scene` and analyses each (Algorithm 1, lines 1–7).
+pub fn analyze_modes(scene: &Scene, settings: &AnalysisSettings) -> ModeSet {
+    let jacobians = ContactJacobians::new(scene);
+    let modes: Vec<ModeAnalysis> = shared_grasp_modes(scene, &settings.tolerances)
+        .iter()
+        .filter_map(|m| analyze_mode(&jacobians, m, settings).ok())
+        .collect();
+    let candidates = modes
+        .iter()
+        .enumerate()
+        .filter(|(_, m)| {
+            m.phi_g()
+                .is_some_and(|p| p > settings.tolerances.positive_margin)
+        })
+        .map(|(i, _)| i)
+        .collect();
+    ModeSet { modes, candidates }
+}

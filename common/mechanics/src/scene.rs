@@ -1,0 +1,460 @@
+//! Scenes: the contacts, hand pose and goal of one shared-grasp problem, and their JSON file
+//! format (`ALGORITHMS.md` §1).
+//!
+//! A [`SceneFile`] is the file exactly as written (serde, unknown fields rejected); a [`Scene`]
+//! is what the mechanics use: validated, normals normalized, frames in the field names.
+//! [`SceneFile::validate`] is the only way from one to the other, so every scene the library
+//! sees has passed the same checks.
+
+use nalgebra::Vector2;
+use serde::{Deserialize, Serialize};
+use sg_geometry::Pose2;
+use thiserror::Error;
+
+use crate::mode::{ContactMode, Mode};
+
+/// Most contacts (environment and hand together) a scene may have: mode strings, message
+/// payloads and enumeration all size themselves by it.
+pub const MAX_CONTACTS: usize = 16;
+
+/// Default nominal force magnitude K (N), `ALGORITHMS.md` §1.4.
+pub const DEFAULT_FORCE_MAGNITUDE: f64 = 15.0;
+
+/// Default characteristic length L (m), `ALGORITHMS.md` §1.4.
+pub const DEFAULT_CHARACTERISTIC_LENGTH: f64 = 0.15;
+
+/// One point contact with Coulomb friction.
+///
+/// The frame is that of the list holding it: the world frame for environment contacts, the
+/// hand frame for hand contacts.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Contact {
+    /// Contact point (m).
+    pub point: Vector2<f64>,
+    /// Unit contact normal, pointing **into the object**.
+    pub normal: Vector2<f64>,
+    /// Coulomb friction coefficient (≥ 0, dimensionless).
+    pub mu: f64,
+}
+
+/// A velocity goal `G V = b` on the generalized velocity `V = [ξ_O; ξ_H]` (both twists in the
+/// hand frame; m/s and rad/s), paper eq. (5).
+#[derive(Debug, Clone, PartialEq)]
+pub struct VelocityGoal {
+    /// Rows of G, each acting on the 6-vector V.
+    pub rows: Vec<[f64; 6]>,
+    /// Right-hand side b, one entry per row.
+    pub b: Vec<f64>,
+}
+
+/// A validated shared-grasp scene.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Scene {
+    /// Short identifier, printed in reports.
+    pub name: String,
+    /// Free text.
+    pub description: Option<String>,
+    /// Environment contacts (table, walls), in the world frame.
+    pub env_contacts_in_world: Vec<Contact>,
+    /// Hand contacts, in the hand frame.
+    pub hand_contacts_in_hand: Vec<Contact>,
+    /// Pose of the hand frame in the world.
+    pub world_from_hand: Pose2,
+    /// Velocity goal, if the scene has one.
+    pub goal: Option<VelocityGoal>,
+    /// The mode the goal is meant to be achieved in, if given (environment letters first).
+    pub goal_mode: Option<Mode>,
+    /// Nominal force magnitude K of the force-controlled action (N).
+    pub force_magnitude: f64,
+    /// Characteristic length L (m) that scales torques and angular rates (§1.4).
+    pub characteristic_length: f64,
+}
+
+impl Scene {
+    /// Number of contacts, environment and hand together.
+    pub fn contact_count(&self) -> usize {
+        self.env_contacts_in_world.len() + self.hand_contacts_in_hand.len()
+    }
+
+    /// Parses and validates a scene from JSON text.
+    ///
+    /// # Errors
+    /// [`SceneError::Parse`] for malformed JSON, unknown or missing fields (the message names
+    /// the field and its path); any other variant for a scene that parses but is invalid.
+    pub fn from_json(text: &str) -> Result<Scene, SceneError> {
+        let deserializer = &mut serde_json::Deserializer::from_str(text);
+        let file: SceneFile =
+            serde_path_to_error::deserialize(deserializer).map_err(|err| SceneError::Parse {
+                path: err.path().to_string(),
+                message: err.inner().to_string(),
+            })?;
+        file.validate()
+    }
+
+    /// The file form of this scene (normals written as stored, i.e. unit length).
+    pub fn to_file(&self) -> SceneFile {
+        let contact = |c: &Contact| ContactFile {
+            p: [c.point.x, c.point.y],
+            n: [c.normal.x, c.normal.y],
+            mu: c.mu,
+        };
+        SceneFile {
+            name: self.name.clone(),
+            description: self.description.clone(),
+            env_contacts: self.env_contacts_in_world.iter().map(contact).collect(),
+            hand_contacts: self.hand_contacts_in_hand.iter().map(contact).collect(),
+            hand_pose: PoseFile {
+                p: [
+                    self.world_from_hand.translation.x,
+                    self.world_from_hand.translation.y,
+                ],
+                theta: self.world_from_hand.theta,
+            },
+            goal: self.goal.as_ref().map(|g| GoalFile {
+                g: g.rows.iter().map(|r| r.to_vec()).collect(),
+                b: g.b.clone(),
+            }),
+            goal_mode: self.goal_mode.as_ref().map(Mode::to_string),
+            force_magnitude: self.force_magnitude,
+            characteristic_length: self.characteristic_length,
+        }
+    }
+}
+
+/// The scene file, field for field (see the README for the schema).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SceneFile {
+    /// Short identifier.
+    pub name: String,
+    /// Free text.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub description: Option<String>,
+    /// Environment contacts, world frame.
+    pub env_contacts: Vec<ContactFile>,
+    /// Hand contacts, hand frame.
+    pub hand_contacts: Vec<ContactFile>,
+    /// Hand pose in the world.
+    pub hand_pose: PoseFile,
+    /// Velocity goal `G V = b`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub goal: Option<GoalFile>,
+    /// Goal mode letters, environment contacts first.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub goal_mode: Option<String>,
+    /// Nominal force magnitude K (N, default 15).
+    #[serde(default = "default_force_magnitude")]
+    pub force_magnitude: f64,
+    /// Characteristic length L (m, default 0.15).
+    #[serde(default = "default_characteristic_length")]
+    pub characteristic_length: f64,
+}
+
+fn default_force_magnitude() -> f64 {
+    DEFAULT_FORCE_MAGNITUDE
+}
+
+fn default_characteristic_length() -> f64 {
+    DEFAULT_CHARACTERISTIC_LENGTH
+}
+
+/// A contact as written in the file.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ContactFile {
+    /// Point (m).
+    pub p: [f64; 2],
+    /// Normal into the object (any non-zero length).
+    pub n: [f64; 2],
+    /// Friction coefficient.
+    pub mu: f64,
+}
+
+/// The hand pose as written in the file.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PoseFile {
+    /// Position of the hand frame's origin in the world (m).
+    pub p: [f64; 2],
+    /// Angle of the hand frame's x-axis in the world (rad).
+    pub theta: f64,
+}
+
+/// The goal as written in the file.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct GoalFile {
+    /// Rows of G (6 entries each).
+    #[serde(rename = "G")]
+    pub g: Vec<Vec<f64>>,
+    /// Right-hand side.
+    pub b: Vec<f64>,
+}
+
+/// Why a scene was rejected. Every variant names the offending field (as a JSON path such as
+/// `hand_contacts[1].n`) and value.
+#[derive(Debug, Clone, PartialEq, Error)]
+#[non_exhaustive]
+pub enum SceneError {
+    /// The text is not valid JSON for the schema (syntax, unknown field, missing field, type).
+    #[error("{path}: {message}")]
+    Parse {
+        /// Where in the document (`.` for the top level).
+        path: String,
+        /// The parser's message.
+        message: String,
+    },
+    /// A number is NaN or infinite.
+    #[error("{field}: {value} is not a finite number")]
+    NonFinite {
+        /// The field.
+        field: String,
+        /// The value.
+        value: f64,
+    },
+    /// A contact normal has (almost) zero length and so no direction.
+    #[error("{field}: normal [{}, {}] has zero length", value[0], value[1])]
+    ZeroNormal {
+        /// The field.
+        field: String,
+        /// The value.
+        value: [f64; 2],
+    },
+    /// A friction coefficient is negative.
+    #[error("{field}: friction coefficient {value} is negative")]
+    NegativeFriction {
+        /// The field.
+        field: String,
+        /// The value.
+        value: f64,
+    },
+    /// A quantity that must be positive is not.
+    #[error("{field}: {value} must be positive")]
+    NotPositive {
+        /// The field.
+        field: String,
+        /// The value.
+        value: f64,
+    },
+    /// A contact list is empty: a shared grasp needs both environment and hand contacts.
+    #[error("{field}: at least one contact is needed")]
+    NoContacts {
+        /// The field.
+        field: String,
+    },
+    /// More contacts than [`MAX_CONTACTS`].
+    #[error("env_contacts + hand_contacts: {count} contacts, at most {max} are supported")]
+    TooManyContacts {
+        /// Contacts in the scene.
+        count: usize,
+        /// The limit.
+        max: usize,
+    },
+    /// A row of G does not have 6 entries.
+    #[error("{field}: a goal row needs 6 entries (object twist, hand twist), found {len}")]
+    GoalRowLength {
+        /// The field.
+        field: String,
+        /// Its length.
+        len: usize,
+    },
+    /// G and b have different numbers of rows.
+    #[error("goal: G has {rows} rows but b has {b_len} entries")]
+    GoalRowCount {
+        /// Rows of G.
+        rows: usize,
+        /// Entries of b.
+        b_len: usize,
+    },
+    /// The goal has no rows at all.
+    #[error("goal.G: a goal needs at least one row")]
+    EmptyGoal,
+    /// The goal mode has a letter other than s, f, r, l.
+    #[error("goal_mode: {mode:?} has {letter:?} at position {index}, expected one of s, f, r, l")]
+    GoalModeLetter {
+        /// The value.
+        mode: String,
+        /// The offending character.
+        letter: char,
+        /// Its 0-based position.
+        index: usize,
+    },
+    /// The goal mode does not have one letter per contact.
+    #[error("goal_mode: {mode:?} has {len} letters but the scene has {contacts} contacts")]
+    GoalModeLength {
+        /// The value.
+        mode: String,
+        /// Its length.
+        len: usize,
+        /// Contacts in the scene.
+        contacts: usize,
+    },
+}
+
+fn finite(field: impl Fn() -> String, value: f64) -> Result<f64, SceneError> {
+    if value.is_finite() {
+        Ok(value)
+    } else {
+        Err(SceneError::NonFinite {
+            field: field(),
+            value,
+        })
+    }
+}
+
+fn positive(field: &str, value: f64) -> Result<f64, SceneError> {
+    finite(|| field.to_owned(), value)?;
+    if value > 0.0 {
+        Ok(value)
+    } else {
+        Err(SceneError::NotPositive {
+            field: field.to_owned(),
+            value,
+        })
+    }
+}
+
+/// Normals shorter than this have no usable direction.
+const MIN_NORMAL_LENGTH: f64 = 1e-9;
+
+impl ContactFile {
+    fn validate(&self, list: &str, index: usize) -> Result<Contact, SceneError> {
+        let field = |name: &str| format!("{list}[{index}].{name}");
+        for (k, &v) in self.p.iter().enumerate() {
+            finite(|| format!("{}[{k}]", field("p")), v)?;
+        }
+        for (k, &v) in self.n.iter().enumerate() {
+            finite(|| format!("{}[{k}]", field("n")), v)?;
+        }
+        finite(|| field("mu"), self.mu)?;
+        if self.mu < 0.0 {
+            return Err(SceneError::NegativeFriction {
+                field: field("mu"),
+                value: self.mu,
+            });
+        }
+        let normal = Vector2::new(self.n[0], self.n[1]);
+        let length = normal.norm();
+        if length < MIN_NORMAL_LENGTH {
+            return Err(SceneError::ZeroNormal {
+                field: field("n"),
+                value: self.n,
+            });
+        }
+        Ok(Contact {
+            point: Vector2::new(self.p[0], self.p[1]),
+            normal: normal / length,
+            mu: self.mu,
+        })
+    }
+}
+
+impl GoalFile {
+    fn validate(&self) -> Result<VelocityGoal, SceneError> {
+        let mut rows = Vec::with_capacity(self.g.len());
+        for (i, row) in self.g.iter().enumerate() {
+            let fixed: [f64; 6] =
+                row.as_slice()
+                    .try_into()
+                    .map_err(|_| SceneError::GoalRowLength {
+                        field: format!("goal.G[{i}]"),
+                        len: row.len(),
+                    })?;
+            for (k, &v) in fixed.iter().enumerate() {
+                finite(|| format!("goal.G[{i}][{k}]"), v)?;
+            }
+            rows.push(fixed);
+        }
+        for (i, &v) in self.b.iter().enumerate() {
+            finite(|| format!("goal.b[{i}]"), v)?;
+        }
+        if rows.len() != self.b.len() {
+            return Err(SceneError::GoalRowCount {
+                rows: rows.len(),
+                b_len: self.b.len(),
+            });
+        }
+        if rows.is_empty() {
+            return Err(SceneError::EmptyGoal);
+        }
+        Ok(VelocityGoal {
+            rows,
+            b: self.b.clone(),
+        })
+    }
+}
+
+impl SceneFile {
+    /// Checks every field and builds the [`Scene`] (normals normalized).
+    ///
+    /// # Errors
+    /// The first problem found, naming its field and value (see [`SceneError`]).
+    pub fn validate(&self) -> Result<Scene, SceneError> {
+        let env = self.contacts("env_contacts", &self.env_contacts)?;
+        let hand = self.contacts("hand_contacts", &self.hand_contacts)?;
+        let count = env.len() + hand.len();
+        if count > MAX_CONTACTS {
+            return Err(SceneError::TooManyContacts {
+                count,
+                max: MAX_CONTACTS,
+            });
+        }
+        finite(|| "hand_pose.p[0]".to_owned(), self.hand_pose.p[0])?;
+        finite(|| "hand_pose.p[1]".to_owned(), self.hand_pose.p[1])?;
+        finite(|| "hand_pose.theta".to_owned(), self.hand_pose.theta)?;
+        let goal = self.goal.as_ref().map(GoalFile::validate).transpose()?;
+        let goal_mode = self
+            .goal_mode
+            .as_deref()
+            .map(|text| parse_goal_mode(text, count))
+            .transpose()?;
+        Ok(Scene {
+            name: self.name.clone(),
+            description: self.description.clone(),
+            env_contacts_in_world: env,
+            hand_contacts_in_hand: hand,
+            world_from_hand: Pose2::new(
+                self.hand_pose.theta,
+                Vector2::new(self.hand_pose.p[0], self.hand_pose.p[1]),
+            ),
+            goal,
+            goal_mode,
+            force_magnitude: positive("force_magnitude", self.force_magnitude)?,
+            characteristic_length: positive("characteristic_length", self.characteristic_length)?,
+        })
+    }
+
+    fn contacts(&self, list: &str, contacts: &[ContactFile]) -> Result<Vec<Contact>, SceneError> {
+        if contacts.is_empty() {
+            return Err(SceneError::NoContacts {
+                field: list.to_owned(),
+            });
+        }
+        contacts
+            .iter()
+            .enumerate()
+            .map(|(i, c)| c.validate(list, i))
+            .collect()
+    }
+}
+
+fn parse_goal_mode(text: &str, contacts: usize) -> Result<Mode, SceneError> {
+    let mut letters = Vec::with_capacity(text.len());
+    for (index, letter) in text.chars().enumerate() {
+        letters.push(ContactMode::from_letter(letter).ok_or_else(|| {
+            SceneError::GoalModeLetter {
+                mode: text.to_owned(),
+                letter,
+                index,
+            }
+        })?);
+    }
+    if letters.len() != contacts {
+        return Err(SceneError::GoalModeLength {
+            mode: text.to_owned(),
+            len: letters.len(),
+            contacts,
+        });
+    }
+    Ok(Mode(letters))
+}

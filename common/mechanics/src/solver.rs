@@ -1,0 +1,150 @@
+//! The one place that talks to the LP solver (clarabel), so the dependency can be swapped.
+//!
+//! The closed-form geometry of this crate does not need an LP; these are the LP formulations
+//! of the same questions (`ALGORITHMS.md` §3.1 and §13.2) that tests use as an independent
+//! second computation, and that later stages (V-feasibility, §7.2) build on.
+
+#![allow(non_snake_case)]
+
+use clarabel::algebra::CscMatrix;
+use clarabel::solver::{
+    DefaultSettings, DefaultSettingsBuilder, DefaultSolver, IPSolver, SolverStatus, SupportedConeT,
+};
+use nalgebra::Vector3;
+use thiserror::Error;
+
+/// The solver did not give a usable answer.
+#[derive(Debug, Clone, PartialEq, Error)]
+#[non_exhaustive]
+pub enum LpError {
+    /// The problem data were rejected (dimensions, settings).
+    #[error("LP setup failed: {0}")]
+    Setup(String),
+    /// The solver stopped without a solution or an infeasibility certificate.
+    #[error("LP solver stopped with status {0:?}")]
+    Status(SolverStatus),
+}
+
+/// Outcome of a feasibility-type LP.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum LpOutcome {
+    /// Solved, with the optimal objective value (of the maximization, sign as posed).
+    Optimal(f64),
+    /// The constraints have no solution.
+    Infeasible,
+}
+
+fn settings() -> Result<DefaultSettings<f64>, LpError> {
+    DefaultSettingsBuilder::default()
+        .verbose(false)
+        .tol_gap_abs(1e-10)
+        .tol_gap_rel(1e-10)
+        .tol_feas(1e-10)
+        .build()
+        .map_err(|e| LpError::Setup(e.to_string()))
+}
+
+/// Solves `min qᵀx` s.t. `A_eq x = b_eq`, `A_le x ≤ b_le` (dense rows).
+fn solve_lp(
+    q: &[f64],
+    a_eq: &[Vec<f64>],
+    b_eq: &[f64],
+    a_le: &[Vec<f64>],
+    b_le: &[f64],
+) -> Result<(LpOutcome, Vec<f64>), LpError> {
+    let n = q.len();
+    let rows: Vec<Vec<f64>> = a_eq.iter().chain(a_le).cloned().collect();
+    let b: Vec<f64> = b_eq.iter().chain(b_le).copied().collect();
+    let A = if rows.is_empty() {
+        CscMatrix::zeros((0, n))
+    } else {
+        CscMatrix::from(&rows)
+    };
+    let P = CscMatrix::zeros((n, n));
+    let mut cones = Vec::new();
+    if !a_eq.is_empty() {
+        cones.push(SupportedConeT::ZeroConeT(a_eq.len()));
+    }
+    if !a_le.is_empty() {
+        cones.push(SupportedConeT::NonnegativeConeT(a_le.len()));
+    }
+    let mut solver = DefaultSolver::new(&P, q, &A, &b, &cones, settings()?)
+        .map_err(|e| LpError::Setup(e.to_string()))?;
+    solver.solve();
+    let solution = &solver.solution;
+    match solution.status {
+        SolverStatus::Solved | SolverStatus::AlmostSolved => {
+            Ok((LpOutcome::Optimal(solution.obj_val), solution.x.clone()))
+        }
+        SolverStatus::PrimalInfeasible | SolverStatus::AlmostPrimalInfeasible => {
+            Ok((LpOutcome::Infeasible, Vec::new()))
+        }
+        status => Err(LpError::Status(status)),
+    }
+}
+
+/// Largest common slack `t` of the strict rows for a twist in the box `|ξ_k| ≤ 1` that
+/// satisfies the equality rows (§3.1): `max t s.t. s_i·ξ ≥ t, e_j·ξ = 0, −1 ≤ ξ ≤ 1, t ≤ 1`.
+/// A sign pattern is realizable by a non-zero twist iff this is positive (for patterns with
+/// strict rows).
+///
+/// # Errors
+/// [`LpError`] if the solver fails.
+pub fn max_strict_slack(
+    equality: &[Vector3<f64>],
+    strict: &[Vector3<f64>],
+) -> Result<f64, LpError> {
+    // x = (ξ, t); minimize −t.
+    let q = [0.0, 0.0, 0.0, -1.0];
+    let a_eq: Vec<Vec<f64>> = equality.iter().map(|e| vec![e.x, e.y, e.z, 0.0]).collect();
+    let b_eq = vec![0.0; a_eq.len()];
+    let mut a_le: Vec<Vec<f64>> = strict.iter().map(|s| vec![-s.x, -s.y, -s.z, 1.0]).collect();
+    let mut b_le = vec![0.0; a_le.len()];
+    for k in 0..3 {
+        for sign in [1.0, -1.0] {
+            let mut row = vec![0.0; 4];
+            row[k] = sign;
+            a_le.push(row);
+            b_le.push(1.0);
+        }
+    }
+    a_le.push(vec![0.0, 0.0, 0.0, 1.0]);
+    b_le.push(1.0);
+    match solve_lp(&q, &a_eq, &b_eq, &a_le, &b_le)? {
+        (LpOutcome::Optimal(value), _) => Ok(-value),
+        // ξ = 0, t = 0 is always feasible; an infeasibility claim is a solver failure.
+        (LpOutcome::Infeasible, _) => Err(LpError::Status(SolverStatus::PrimalInfeasible)),
+    }
+}
+
+/// Whether two **pointed** cones (given by generators) share a non-zero vector, by the LP
+/// `∃ λ, μ ≥ 0: Σλ_i a_i = Σμ_j b_j, Σλ_i = 1` (for a pointed cone Σλ_i a_i ≠ 0 when λ ≠ 0).
+///
+/// # Errors
+/// [`LpError`] if the solver fails.
+pub fn pointed_cones_intersect(a: &[Vector3<f64>], b: &[Vector3<f64>]) -> Result<bool, LpError> {
+    let (na, nb) = (a.len(), b.len());
+    if na == 0 || nb == 0 {
+        return Ok(false);
+    }
+    let n = na + nb;
+    let q = vec![0.0; n];
+    let mut a_eq: Vec<Vec<f64>> = (0..3)
+        .map(|k| {
+            a.iter()
+                .map(|g| g[k])
+                .chain(b.iter().map(|g| -g[k]))
+                .collect()
+        })
+        .collect();
+    a_eq.push((0..n).map(|i| if i < na { 1.0 } else { 0.0 }).collect());
+    let b_eq = [0.0, 0.0, 0.0, 1.0];
+    let a_le: Vec<Vec<f64>> = (0..n)
+        .map(|i| (0..n).map(|j| if i == j { -1.0 } else { 0.0 }).collect())
+        .collect();
+    let b_le = vec![0.0; n];
+    Ok(matches!(
+        solve_lp(&q, &a_eq, &b_eq, &a_le, &b_le)?.0,
+        LpOutcome::Optimal(_)
+    ))
+}

@@ -1,0 +1,43 @@
+//! Reading a scene file with an error message that names the file and the problem.
+
+use std::path::{Path, PathBuf};
+
+use sg_mechanics::{Scene, SceneError};
+use thiserror::Error;
+
+/// A scene file that could not be used.
+#[derive(Debug, Error)]
+#[non_exhaustive]
+pub enum SceneFileError {
+    /// The file could not be read.
+    #[error("{}: {source}", path.display())]
+    Read {
+        /// The file.
+        path: PathBuf,
+        /// The I/O error.
+        source: std::io::Error,
+    },
+    /// The file was read but is not a valid scene.
+    #[error("{}: {source}", path.display())]
+    Invalid {
+        /// The file.
+        path: PathBuf,
+        /// What is wrong.
+        source: SceneError,
+    },
+}
+
+/// Reads and validates a scene file.
+///
+/// # Errors
+/// [`SceneFileError`] naming the file and the problem.
+pub fn load_scene(path: &Path) -> Result<Scene, SceneFileError> {
+    let text = std::fs::read_to_string(path).map_err(|source| SceneFileError::Read {
+        path: path.to_owned(),
+        source,
+    })?;
+    Scene::from_json(&text).map_err(|source| SceneFileError::Invalid {
+        path: path.to_owned(),
+        source,
+    })
+}
