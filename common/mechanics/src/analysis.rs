@@ -21,6 +21,9 @@ pub struct AnalysisSettings {
 }
 
 /// What the cones of one mode say.
+// One outcome per mode, created once per plan: the size difference costs nothing that boxing
+// would save.
+#[allow(clippy::large_enum_variant)]
 #[derive(Debug, Clone, PartialEq)]
 pub enum ConeOutcome {
     /// `C_m = {0}`: the mode cannot hold the object (not F-feasible).

@@ -84,10 +84,16 @@ impl Scene {
     pub fn from_json(text: &str) -> Result<Scene, SceneError> {
         let deserializer = &mut serde_json::Deserializer::from_str(text);
         let file: SceneFile =
-            serde_path_to_error::deserialize(deserializer).map_err(|err| SceneError::Parse {
-                path: err.path().to_string(),
-                message: err.inner().to_string(),
+            serde_path_to_error::deserialize(&mut *deserializer).map_err(|err| {
+                SceneError::Parse {
+                    path: err.path().to_string(),
+                    message: err.inner().to_string(),
+                }
             })?;
+        deserializer.end().map_err(|err| SceneError::Parse {
+            path: ".".to_owned(),
+            message: err.to_string(),
+        })?;
         file.validate()
     }
 
@@ -314,8 +320,20 @@ fn positive(field: &str, value: f64) -> Result<f64, SceneError> {
     }
 }
 
-/// Normals shorter than this have no usable direction.
+/// Normals whose largest component is below this have no usable direction.
 const MIN_NORMAL_LENGTH: f64 = 1e-9;
+
+/// `n / ‖n‖` without overflow for huge components, and the identity on a vector that is
+/// already unit up to rounding, so that writing a scene and reading it back is exact.
+fn unit_normal(n: Vector2<f64>) -> Vector2<f64> {
+    let scaled = n / n.amax();
+    let length = scaled.norm() * n.amax();
+    if (length - 1.0).abs() <= 4.0 * f64::EPSILON {
+        n
+    } else {
+        scaled / scaled.norm()
+    }
+}
 
 impl ContactFile {
     fn validate(&self, list: &str, index: usize) -> Result<Contact, SceneError> {
@@ -334,8 +352,7 @@ impl ContactFile {
             });
         }
         let normal = Vector2::new(self.n[0], self.n[1]);
-        let length = normal.norm();
-        if length < MIN_NORMAL_LENGTH {
+        if normal.amax() < MIN_NORMAL_LENGTH {
             return Err(SceneError::ZeroNormal {
                 field: field("n"),
                 value: self.n,
@@ -343,7 +360,7 @@ impl ContactFile {
         }
         Ok(Contact {
             point: Vector2::new(self.p[0], self.p[1]),
-            normal: normal / length,
+            normal: unit_normal(normal),
             mu: self.mu,
         })
     }

@@ -9,7 +9,7 @@ use common::cube_palm;
 use nalgebra::{Matrix3, Vector3};
 use proptest::prelude::*;
 use sg_mechanics::solver::pointed_cones_intersect;
-use sg_mechanics::{Cone3, ContactJacobians, Mode, Tolerances, analyze_mode, AnalysisSettings};
+use sg_mechanics::{AnalysisSettings, Cone3, ContactJacobians, Mode, Tolerances, analyze_mode};
 
 fn tol() -> Tolerances {
     Tolerances::default()
@@ -71,10 +71,10 @@ fn in_cone_caratheodory(x: &Vector3<f64>, gens: &[Vector3<f64>]) -> bool {
                 if m.determinant().abs() < 1e-12 {
                     continue;
                 }
-                if let Some(inv) = m.try_inverse() {
-                    if (inv * x).min() >= -eps {
-                        return true;
-                    }
+                if let Some(inv) = m.try_inverse()
+                    && (inv * x).min() >= -eps
+                {
+                    return true;
                 }
             }
         }
@@ -90,7 +90,11 @@ fn unit(azimuth: f64, z: f64) -> Vector3<f64> {
 
 /// 1 to 5 generators within 1.3 rad of `axis` (so the cone is pointed), of random lengths.
 fn around(axis: Vector3<f64>, offsets: &[(f64, f64, f64)]) -> Vec<Vector3<f64>> {
-    let helper = if axis.x.abs() < 0.9 { Vector3::x() } else { Vector3::y() };
+    let helper = if axis.x.abs() < 0.9 {
+        Vector3::x()
+    } else {
+        Vector3::y()
+    };
     let u = axis.cross(&helper).normalize();
     let v = axis.cross(&u);
     offsets
@@ -104,14 +108,20 @@ fn around(axis: Vector3<f64>, offsets: &[(f64, f64, f64)]) -> Vec<Vector3<f64>> 
 /// Two pointed cones whose axes are at most 1.2 rad apart, so that about half the pairs meet.
 fn cone_pair() -> impl Strategy<Value = (Vec<Vector3<f64>>, Vec<Vector3<f64>>)> {
     let offsets = || prop::collection::vec((0.0..TAU, 0.05f64..1.3, 0.2f64..3.0), 1..=5);
-    (0.0..TAU, -1.0f64..1.0, 0.0..TAU, 0.0f64..1.2, offsets(), offsets()).prop_map(
-        |(azimuth, z, towards, apart, a, b)| {
+    (
+        0.0..TAU,
+        -1.0f64..1.0,
+        0.0..TAU,
+        0.0f64..1.2,
+        offsets(),
+        offsets(),
+    )
+        .prop_map(|(azimuth, z, towards, apart, a, b)| {
             let axis_a = unit(azimuth, z);
             let side = around(axis_a, &[(towards, std::f64::consts::FRAC_PI_2, 1.0)])[0];
             let axis_b = axis_a * apart.cos() + side * apart.sin();
             (around(axis_a, &a), around(axis_b, &b))
-        },
-    )
+        })
 }
 
 proptest! {

@@ -112,13 +112,19 @@ fn each_letter_selects_its_rows_and_edges() {
     assert_eq!(r.equality, vec![a]);
     assert_eq!(r.inequality[0], -t);
     assert_eq!(r.env_generators.len(), 1);
-    assert_eq!((r.env_generators[0].row, r.env_generators[0].wrench), (0, edges.left));
+    assert_eq!(
+        (r.env_generators[0].row, r.env_generators[0].wrench),
+        (0, edges.left)
+    );
     assert!(edges.left.x < 0.0, "the left edge pushes towards −x");
 
     let l = jac.mode_rows(&mode("lsss")).expect("4 letters");
     assert_eq!(l.equality, vec![a]);
     assert_eq!(l.inequality[0], t);
-    assert_eq!((l.env_generators[0].row, l.env_generators[0].wrench), (1, edges.right));
+    assert_eq!(
+        (l.env_generators[0].row, l.env_generators[0].wrench),
+        (1, edges.right)
+    );
 }
 
 #[test]
@@ -151,7 +157,9 @@ fn hand_letters_select_hand_rows_after_the_environment() {
 #[test]
 fn a_mode_of_the_wrong_length_is_an_error() {
     let jac = ContactJacobians::new(&cube_palm());
-    let err = jac.mode_rows(&mode("sff")).expect_err("3 letters for 4 contacts");
+    let err = jac
+        .mode_rows(&mode("sff"))
+        .expect_err("3 letters for 4 contacts");
     assert_eq!((err.len, err.contacts), (3, 4));
 }
 

@@ -7,7 +7,9 @@ use common::{cube_palm, finger_block};
 use nalgebra::{DMatrix, Vector2, Vector3};
 use proptest::prelude::*;
 use sg_mechanics::solver::max_strict_slack;
-use sg_mechanics::{ContactMode, Mode, Tolerances, body_mode_lists, enumerate_body_modes, shared_grasp_modes};
+use sg_mechanics::{
+    ContactMode, Mode, Tolerances, body_mode_lists, enumerate_body_modes, shared_grasp_modes,
+};
 
 fn letters(modes: &[Mode]) -> Vec<String> {
     modes.iter().map(Mode::to_string).collect()
@@ -41,7 +43,10 @@ fn finger_block_has_27_modes() {
 }
 
 /// The scaled rows `a_k` (normal) and `d_k` (right tangent) of §3.1, computed independently.
-fn rows(contacts: &[(Vector2<f64>, Vector2<f64>)], length: f64) -> Vec<(Vector3<f64>, Vector3<f64>)> {
+fn rows(
+    contacts: &[(Vector2<f64>, Vector2<f64>)],
+    length: f64,
+) -> Vec<(Vector3<f64>, Vector3<f64>)> {
     contacts
         .iter()
         .map(|(p, n)| {
@@ -107,15 +112,20 @@ fn grid_contacts(max: usize) -> impl Strategy<Value = Vec<(Vector2<f64>, Vector2
 
 /// Contacts anywhere with any normal.
 fn generic_contacts(max: usize) -> impl Strategy<Value = Vec<(Vector2<f64>, Vector2<f64>)>> {
-    prop::collection::vec((-0.1f64..0.1, -0.1f64..0.1, 0.0f64..std::f64::consts::TAU), 1..=max)
-        .prop_map(|raw| {
-            raw.into_iter()
-                .map(|(x, y, a)| (Vector2::new(x, y), Vector2::new(a.cos(), a.sin())))
-                .collect()
-        })
+    prop::collection::vec(
+        (-0.1f64..0.1, -0.1f64..0.1, 0.0f64..std::f64::consts::TAU),
+        1..=max,
+    )
+    .prop_map(|raw| {
+        raw.into_iter()
+            .map(|(x, y, a)| (Vector2::new(x, y), Vector2::new(a.cos(), a.sin())))
+            .collect()
+    })
 }
 
-fn check_against_brute_force(contacts: &[(Vector2<f64>, Vector2<f64>)]) -> Result<(), TestCaseError> {
+fn check_against_brute_force(
+    contacts: &[(Vector2<f64>, Vector2<f64>)],
+) -> Result<(), TestCaseError> {
     let length = 0.15;
     let enumerated = enumerate_body_modes(contacts, length, &Tolerances::default());
     let rows = rows(contacts, length);
@@ -125,7 +135,12 @@ fn check_against_brute_force(contacts: &[(Vector2<f64>, Vector2<f64>)]) -> Resul
         .map(Mode)
         .collect();
     // all_patterns is in lexicographic code order, so both lists must be equal as sequences.
-    prop_assert_eq!(letters(&enumerated), letters(&brute), "contacts {:?}", contacts);
+    prop_assert_eq!(
+        letters(&enumerated),
+        letters(&brute),
+        "contacts {:?}",
+        contacts
+    );
     Ok(())
 }
 

@@ -724,11 +724,9 @@ fn to_file_round_trips_oblique_normals_to_within_rounding() {
     assert_eq!(again.world_from_hand, scene.world_from_hand);
 }
 
-// ---------------------------------------------------------------- known library gaps
+// ---------------------------------------------------------------- edge cases found in review
 
 #[test]
-#[ignore = "library gap: normalizing is not idempotent, [1, -1] normalizes to 0.7071067811865476 \
-            and that to 0.7071067811865475, so to_file().validate() differs in the last bit"]
 fn to_file_round_trips_oblique_normals_exactly() {
     let mut v = base();
     v["hand_contacts"][0]["n"] = json!([1.0, -1.0]);
@@ -737,8 +735,6 @@ fn to_file_round_trips_oblique_normals_exactly() {
 }
 
 #[test]
-#[ignore = "library gap: Scene::from_json does not call Deserializer::end, so text after the \
-            scene object is silently ignored"]
 fn trailing_text_after_the_scene_is_rejected() {
     let text = format!("{} trailing", base());
     assert!(matches!(
@@ -748,8 +744,6 @@ fn trailing_text_after_the_scene_is_rejected() {
 }
 
 #[test]
-#[ignore = "library gap: a huge normal overflows norm() to inf and normalizes to [0, 0] without \
-            an error"]
 fn huge_normal_normalizes_to_unit_length() {
     let mut v = base();
     v["hand_contacts"][1]["n"] = json!([1e300, -1e300]);

@@ -65,7 +65,10 @@ fn candidates(scene: &Scene, variant: PhiGVariant) -> Vec<(String, f64)> {
         .iter()
         .map(|&i| {
             let m = &set.modes[i];
-            (m.mode.to_string(), m.phi_g().expect("candidates have a margin"))
+            (
+                m.mode.to_string(),
+                m.phi_g().expect("candidates have a margin"),
+            )
         })
         .collect()
 }
@@ -85,12 +88,22 @@ fn cube_table_of_section_11_1() {
         assert_eq!(env.generators().len(), row.n_env, "{}", what("#C_e"));
         assert_eq!(hand.generators().len(), row.n_hand, "{}", what("#C_h"));
         assert_eq!(inter.generators().len(), row.n_inter, "{}", what("#C_m"));
-        assert_eq!(env.same_as(inter, &tol), row.env_same, "{}", what("same(C_e, C_m)"));
+        assert_eq!(
+            env.same_as(inter, &tol),
+            row.env_same,
+            "{}",
+            what("same(C_e, C_m)")
+        );
         let s_env = sigma(env, inter, PhiGVariant::Authors, "environment").expect("defined");
         let s_hand = sigma(hand, inter, PhiGVariant::Authors, "hand").expect("defined");
         assert_close(s_env.value, row.sigma_env, 1e-6, &what("σ_e"));
         assert_close(s_hand.value, row.sigma_hand, 1e-6, &what("σ_h"));
-        assert_close(a.phi_g().expect("margin"), row.phi_authors, 1e-6, &what("Φ_g"));
+        assert_close(
+            a.phi_g().expect("margin"),
+            row.phi_authors,
+            1e-6,
+            &what("Φ_g"),
+        );
         let paper = phi_g(env, hand, inter, PhiGVariant::Paper, &tol).expect("defined");
         assert_close(paper.value, row.phi_paper, 1e-6, &what("Φ_g paper"));
         for e in row.rays {
@@ -151,8 +164,14 @@ fn cube_margins_with_characteristic_length_0_10() {
 #[test]
 fn finger_block_margins_of_section_11_2() {
     for (mu_e, expected) in [
-        (0.3, [("rrf", 0.127023), ("llf", 0.127023), ("fff", 0.409584)]),
-        (0.8, [("sff", 0.261157), ("fsf", 0.261157), ("fff", 0.478091)]),
+        (
+            0.3,
+            [("rrf", 0.127023), ("llf", 0.127023), ("fff", 0.409584)],
+        ),
+        (
+            0.8,
+            [("sff", 0.261157), ("fsf", 0.261157), ("fff", 0.478091)],
+        ),
     ] {
         let got = candidates(&finger_block(mu_e, 0.0, 0.05, -0.05), PhiGVariant::Authors);
         assert_eq!(got.len(), 3, "μ_e = {mu_e}: {got:?}");
