@@ -88,8 +88,9 @@ fn rank_and_plane(vectors: &[Vector3<f64>], tolerance: f64) -> (usize, Option<Ve
     }
 }
 
-/// Any unit vector orthogonal to the unit vector `u`.
-fn orthogonal_unit(u: &Vector3<f64>) -> Vector3<f64> {
+/// Any unit vector orthogonal to the unit vector `u` (crossed with the axis least aligned with
+/// `u`, so never degenerate).
+pub(crate) fn orthogonal_unit(u: &Vector3<f64>) -> Vector3<f64> {
     let axis = if u.x.abs() <= u.y.abs() && u.x.abs() <= u.z.abs() {
         Vector3::x()
     } else if u.y.abs() <= u.z.abs() {

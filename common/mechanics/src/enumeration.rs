@@ -22,6 +22,7 @@ use std::f64::consts::PI;
 use nalgebra::{Vector2, Vector3};
 use sg_geometry::{contact_screw, right_of};
 
+use crate::cone::orthogonal_unit;
 use crate::mode::{ContactMode, Mode};
 use crate::scene::{Contact, Scene};
 use crate::tolerances::Tolerances;
@@ -35,20 +36,6 @@ fn sign(x: f64, tolerance: f64) -> i8 {
     } else {
         0
     }
-}
-
-/// Any unit vector orthogonal to the unit vector `h`.
-fn orthogonal_unit(h: &Vector3<f64>) -> Vector3<f64> {
-    // Cross with the axis least aligned with h: never degenerate for a unit h.
-    let axis = if h.x.abs() <= h.y.abs() && h.x.abs() <= h.z.abs() {
-        Vector3::x()
-    } else if h.y.abs() <= h.z.abs() {
-        Vector3::y()
-    } else {
-        Vector3::z()
-    };
-    let v = h.cross(&axis);
-    v / v.norm()
 }
 
 /// The hyperplane normals `[a_1, d_1, a_2, d_2, …]`, scaled by `length` and normalized.

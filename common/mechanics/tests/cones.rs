@@ -5,7 +5,7 @@ mod common;
 
 use std::f64::consts::TAU;
 
-use common::cube_palm;
+use common::{CUBE_ALL_FIXED_CONE, cube_palm};
 use nalgebra::{Matrix3, Vector3};
 use proptest::prelude::*;
 use sg_mechanics::solver::pointed_cones_intersect;
@@ -33,18 +33,7 @@ fn cube_all_fixed_cone_is_the_hexagon_of_the_spec() {
     let mode: Mode = "ffff".parse().expect("valid");
     let analysis = analyze_mode(&jac, &mode, &AnalysisSettings::default()).expect("4 letters");
     let c_af = analysis.intersection().expect("F-feasible");
-    assert_same_rays(
-        c_af.generators(),
-        &[
-            [-0.241938, 0.967752, 0.070162],
-            [0.241938, 0.967752, -0.070162],
-            [0.000000, 0.989650, 0.143499],
-            [-0.240171, 0.960684, -0.139299],
-            [0.240171, 0.960684, 0.139299],
-            [0.000000, 0.989650, -0.143499],
-        ],
-        1e-6,
-    );
+    assert_same_rays(c_af.generators(), &CUBE_ALL_FIXED_CONE, 1e-6);
 }
 
 /// Membership by Carathéodory's theorem, independent of the library's H-representation:

@@ -4,7 +4,7 @@
 
 mod common;
 
-use common::{assert_close, cube_palm, cube_palm_with_length, finger_block};
+use common::{CUBE_ALL_FIXED_CONE, assert_close, cube_palm, cube_palm_with_length, finger_block};
 use nalgebra::{Rotation2, Vector3};
 use proptest::prelude::*;
 use sg_mechanics::{
@@ -26,15 +26,6 @@ struct Row {
     rays: &'static [[f64; 3]],
 }
 
-const C_AF: [[f64; 3]; 6] = [
-    [-0.241938, 0.967752, 0.070162],
-    [0.241938, 0.967752, -0.070162],
-    [0.000000, 0.989650, 0.143499],
-    [-0.240171, 0.960684, -0.139299],
-    [0.240171, 0.960684, 0.139299],
-    [0.000000, 0.989650, -0.143499],
-];
-
 #[rustfmt::skip]
 const TABLE: [Row; 13] = [
     Row { mode: "sfsf", n_env: 2, n_hand: 2, n_inter: 1, env_same: false, sigma_env: 0.249470, sigma_hand: 0.870937, phi_authors: 0.249470, phi_paper: 0.249470, rays: &[[0.0, 0.989650, -0.143499]] },
@@ -49,7 +40,7 @@ const TABLE: [Row; 13] = [
     Row { mode: "llff", n_env: 2, n_hand: 4, n_inter: 2, env_same: false, sigma_env: 0.209973, sigma_hand: 0.208308, phi_authors: 0.208308, phi_paper: 0.209844, rays: &[[0.241938, 0.967752, -0.070162], [0.240171, 0.960684, 0.139299]] },
     Row { mode: "ffsf", n_env: 4, n_hand: 2, n_inter: 2, env_same: false, sigma_env: 0.066254, sigma_hand: 0.870937, phi_authors: 0.066254, phi_paper: 0.066303, rays: &[[-0.240171, 0.960684, -0.139299], [0.0, 0.989650, -0.143499]] },
     Row { mode: "fffs", n_env: 4, n_hand: 2, n_inter: 2, env_same: false, sigma_env: 0.066254, sigma_hand: 0.870937, phi_authors: 0.066254, phi_paper: 0.066303, rays: &[[0.0, 0.989650, 0.143499], [0.240171, 0.960684, 0.139299]] },
-    Row { mode: "ffff", n_env: 4, n_hand: 4, n_inter: 6, env_same: false, sigma_env: 0.273007, sigma_hand: 0.284028, phi_authors: 0.273007, phi_paper: 0.276518, rays: &C_AF },
+    Row { mode: "ffff", n_env: 4, n_hand: 4, n_inter: 6, env_same: false, sigma_env: 0.273007, sigma_hand: 0.284028, phi_authors: 0.273007, phi_paper: 0.276518, rays: &CUBE_ALL_FIXED_CONE },
 ];
 
 fn settings(variant: PhiGVariant) -> AnalysisSettings {

@@ -8,6 +8,17 @@ use sg_mechanics::{Scene, SceneFile, scene::ContactFile, scene::PoseFile};
 /// Cube side of Fig. 1 (m).
 pub const CUBE: f64 = 0.0435;
 
+/// The six unit extreme rays of the cube's all-fixed cone C_AF, scaled `(f_x, f_y, τ/L)` with
+/// L = 0.15 (`ALGORITHMS.md` §4.4).
+pub const CUBE_ALL_FIXED_CONE: [[f64; 3]; 6] = [
+    [-0.241938, 0.967752, 0.070162],
+    [0.241938, 0.967752, -0.070162],
+    [0.000000, 0.989650, 0.143499],
+    [-0.240171, 0.960684, -0.139299],
+    [0.240171, 0.960684, 0.139299],
+    [0.000000, 0.989650, -0.143499],
+];
+
 fn contact(p: [f64; 2], n: [f64; 2], mu: f64) -> ContactFile {
     ContactFile { p, n, mu }
 }
