@@ -9,7 +9,10 @@
 //! 3. [`enumeration`]: the kinematically feasible contact modes (§3);
 //! 4. [`cone`]: environment and hand wrench cones and their intersection (§4);
 //! 5. [`margin`]: the geometric stability margin Φ_g (§5);
-//! 6. [`analysis`]: all of it for every mode of a scene.
+//! 6. [`analysis`]: all of it for every mode of a scene;
+//! 7. [`hfvc`], [`feasibility`], [`stamping`]: hybrid servoing, the crashing and V-feasibility
+//!    checks and the force command of Procedure WrenchStamping (§6–§8);
+//! 8. [`planner`]: Algorithm 1, the most robust mode and its HFVC (§9).
 //!
 //! ```
 //! use sg_mechanics::{AnalysisSettings, Scene, analyze_modes};
@@ -29,11 +32,16 @@
 pub mod analysis;
 pub mod cone;
 pub mod enumeration;
+pub mod feasibility;
+pub mod hfvc;
 pub mod jacobian;
+pub mod linalg;
 pub mod margin;
 pub mod mode;
+pub mod planner;
 pub mod scene;
 pub mod solver;
+pub mod stamping;
 pub mod tolerances;
 
 pub use analysis::{
@@ -41,8 +49,14 @@ pub use analysis::{
 };
 pub use cone::{Cone3, ConeError};
 pub use enumeration::{body_mode_lists, enumerate_body_modes, shared_grasp_modes};
+pub use feasibility::VTest;
+pub use hfvc::Hfvc;
 pub use jacobian::{ContactJacobians, ModeRows};
 pub use margin::{MarginError, PhiG, PhiGVariant, Sigma, phi_g, sigma};
 pub use mode::{ContactMode, Mode};
+pub use planner::{
+    CandidateOutcome, Plan, PlanError, PlanStatus, PlannerSettings, Rejection, Solution, plan,
+    stamp_mode,
+};
 pub use scene::{Contact, Scene, SceneError, SceneFile, VelocityGoal};
 pub use tolerances::Tolerances;

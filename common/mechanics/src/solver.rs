@@ -83,10 +83,75 @@ fn solve_lp(
     }
 }
 
+/// The largest common slack of a system of linear inequalities over an affine set:
+///
+/// ```text
+/// max t  s.t.  E x = e,  A x + c ≥ t·1,  |x_k| ≤ bound,  t ≤ 1
+/// ```
+///
+/// `{x : E x = e, A x + c ≥ 0}` is non-empty (within the box) iff the optimum is ≥ 0, and has a
+/// point strictly inside every inequality iff it is > 0. Used for mode realizability (§3.1) and
+/// V-feasibility (§7.2, §13.2).
+#[derive(Debug, Clone, Copy)]
+pub struct SlackProblem<'a> {
+    /// Equality rows `E` (each of the variables' length).
+    pub equality: &'a [Vec<f64>],
+    /// Right-hand side `e`.
+    pub equality_rhs: &'a [f64],
+    /// Inequality rows `A`.
+    pub inequality: &'a [Vec<f64>],
+    /// Offsets `c`.
+    pub offset: &'a [f64],
+    /// Box half-width on every variable.
+    pub bound: f64,
+}
+
+/// Solves a [`SlackProblem`].
+///
+/// # Errors
+/// [`LpError`] if the solver fails or the equalities are inconsistent (callers check
+/// consistency first where it is a legitimate outcome).
+pub fn max_common_slack(
+    problem: &SlackProblem<'_>,
+    variables: usize,
+) -> Result<LpOutcome, LpError> {
+    // x' = (x, t); minimize −t.
+    let n = variables + 1;
+    let mut q = vec![0.0; n];
+    q[variables] = -1.0;
+    let a_eq: Vec<Vec<f64>> = problem
+        .equality
+        .iter()
+        .map(|row| row.iter().copied().chain([0.0]).collect())
+        .collect();
+    // A x + c ≥ t  ⇔  −A x + t ≤ c.
+    let mut a_le: Vec<Vec<f64>> = problem
+        .inequality
+        .iter()
+        .map(|row| row.iter().map(|v| -v).chain([1.0]).collect())
+        .collect();
+    let mut b_le: Vec<f64> = problem.offset.to_vec();
+    for k in 0..variables {
+        for sign in [1.0, -1.0] {
+            let mut row = vec![0.0; n];
+            row[k] = sign;
+            a_le.push(row);
+            b_le.push(problem.bound);
+        }
+    }
+    let mut t_row = vec![0.0; n];
+    t_row[variables] = 1.0;
+    a_le.push(t_row);
+    b_le.push(1.0);
+    match solve_lp(&q, &a_eq, problem.equality_rhs, &a_le, &b_le)? {
+        (LpOutcome::Optimal(value), _) => Ok(LpOutcome::Optimal(-value)),
+        (LpOutcome::Infeasible, _) => Ok(LpOutcome::Infeasible),
+    }
+}
+
 /// Largest common slack `t` of the strict rows for a twist in the box `|ξ_k| ≤ 1` that
-/// satisfies the equality rows (§3.1): `max t s.t. s_i·ξ ≥ t, e_j·ξ = 0, −1 ≤ ξ ≤ 1, t ≤ 1`.
-/// A sign pattern is realizable by a non-zero twist iff this is positive (for patterns with
-/// strict rows).
+/// satisfies the equality rows (§3.1). A sign pattern with strict rows is realizable by a
+/// non-zero twist iff this is positive.
 ///
 /// # Errors
 /// [`LpError`] if the solver fails.
@@ -94,26 +159,21 @@ pub fn max_strict_slack(
     equality: &[Vector3<f64>],
     strict: &[Vector3<f64>],
 ) -> Result<f64, LpError> {
-    // x = (ξ, t); minimize −t.
-    let q = [0.0, 0.0, 0.0, -1.0];
-    let a_eq: Vec<Vec<f64>> = equality.iter().map(|e| vec![e.x, e.y, e.z, 0.0]).collect();
-    let b_eq = vec![0.0; a_eq.len()];
-    let mut a_le: Vec<Vec<f64>> = strict.iter().map(|s| vec![-s.x, -s.y, -s.z, 1.0]).collect();
-    let mut b_le = vec![0.0; a_le.len()];
-    for k in 0..3 {
-        for sign in [1.0, -1.0] {
-            let mut row = vec![0.0; 4];
-            row[k] = sign;
-            a_le.push(row);
-            b_le.push(1.0);
-        }
-    }
-    a_le.push(vec![0.0, 0.0, 0.0, 1.0]);
-    b_le.push(1.0);
-    match solve_lp(&q, &a_eq, &b_eq, &a_le, &b_le)? {
-        (LpOutcome::Optimal(value), _) => Ok(-value),
+    let rows = |v: &[Vector3<f64>]| -> Vec<Vec<f64>> {
+        v.iter().map(|r| r.iter().copied().collect()).collect()
+    };
+    let (e, a) = (rows(equality), rows(strict));
+    let problem = SlackProblem {
+        equality: &e,
+        equality_rhs: &vec![0.0; e.len()],
+        inequality: &a,
+        offset: &vec![0.0; a.len()],
+        bound: 1.0,
+    };
+    match max_common_slack(&problem, 3)? {
+        LpOutcome::Optimal(t) => Ok(t),
         // ξ = 0, t = 0 is always feasible; an infeasibility claim is a solver failure.
-        (LpOutcome::Infeasible, _) => Err(LpError::Status(SolverStatus::PrimalInfeasible)),
+        LpOutcome::Infeasible => Err(LpError::Status(SolverStatus::PrimalInfeasible)),
     }
 }
 

@@ -1,0 +1,206 @@
+//! The crashing check and V-feasibility of a mode under an HFVC (`ALGORITHMS.md` §7; paper
+//! eqs. (7)–(12)).
+
+#![allow(non_snake_case)]
+
+use nalgebra::{DMatrix, DVector, Vector3};
+use thiserror::Error;
+
+use crate::cone::{Cone3, ConeError};
+use crate::hfvc::Hfvc;
+use crate::linalg::{NoConvergence, RankTolerance, Svd, basic_solution, rref, vstack};
+use crate::solver::{LpError, LpOutcome, SlackProblem, max_common_slack};
+use crate::tolerances::Tolerances;
+
+/// Which definition of V-feasibility (§7.2).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum VTest {
+    /// The paper's: some V with `N_n V = 0`, `N_u,n V ≥ 0`, `C_v V = w_av` (eqs. (7), (9)).
+    #[default]
+    Lp,
+    /// The authors': one particular (basic QR) solution of the equalities is tested against
+    /// the inequalities. It can reject LP-feasible modes.
+    Authors,
+}
+
+/// A feasibility question the numerics could not answer.
+#[derive(Debug, Clone, PartialEq, Error)]
+#[non_exhaustive]
+pub enum FeasibilityError {
+    /// The LP solver failed.
+    #[error(transparent)]
+    Lp(#[from] LpError),
+    /// A decomposition did not converge.
+    #[error(transparent)]
+    Numerical(#[from] NoConvergence),
+}
+
+/// Bound on every scaled velocity in the V-feasibility LP, only to keep it bounded (§13.2).
+const VELOCITY_BOX: f64 = 1e3;
+
+/// Whether the velocity-controlled directions can push into the all-fixed cone (eqs.
+/// (10)–(12)): `C_v = cone(−R_a⁻¹(:, n_af..3))` meets `C_AF` away from 0. A row whose command is
+/// zero has no sign, so both of its directions are used (conservative, §12 item 12).
+pub fn is_crashing(hfvc: &Hfvc, all_fixed_cone: &Cone3, tolerances: &Tolerances) -> bool {
+    let mut generators: Vec<Vector3<f64>> = Vec::with_capacity(2 * hfvc.n_av);
+    for (i, &w) in hfvc.w_av.iter().enumerate() {
+        let g: Vector3<f64> = -hfvc.r_a_inv.column(hfvc.n_af + i).into_owned();
+        generators.push(g);
+        if w.abs() <= tolerances.mode_enumeration {
+            generators.push(-g);
+        }
+    }
+    match Cone3::from_generators(&generators, tolerances) {
+        Ok(c_v) => match all_fixed_cone.intersection(&c_v, tolerances) {
+            Ok(both) => !both.is_zero(),
+            // A common line is a non-zero common wrench.
+            Err(ConeError::IntersectionNotPointed) => true,
+            Err(_) => true,
+        },
+        // Columns of an invertible R_a⁻¹ are finite and non-zero; anything else is unsafe.
+        Err(_) => true,
+    }
+}
+
+/// The equality system `[N_n; C_v] V = [0; w_av]` of a V-feasibility test.
+fn equality_system(N_n: &DMatrix<f64>, hfvc: &Hfvc) -> (DMatrix<f64>, DVector<f64>) {
+    let E = vstack(&[N_n, &hfvc.velocity_constraint()]);
+    let mut e = DVector::zeros(E.nrows());
+    for (i, &w) in hfvc.w_av.iter().enumerate() {
+        e[N_n.nrows() + i] = w;
+    }
+    (E, e)
+}
+
+/// `rank([A b]) = rank(A)` with the absolute tolerance `TOL` (§7.2 step 3).
+fn consistent(A: &DMatrix<f64>, b: &DVector<f64>, tol: f64) -> Result<bool, NoConvergence> {
+    let augmented = A.clone().insert_column(A.ncols(), 0.0);
+    let mut augmented = augmented;
+    augmented.set_column(A.ncols(), b);
+    let t = RankTolerance::Absolute(tol);
+    Ok(Svd::new(&augmented)?.rank(t) == Svd::new(A)?.rank(t))
+}
+
+/// Whether mode n (equality rows `N_n`, inequality rows `N_u`, both n × 6 scaled) is
+/// V-feasible under `hfvc`.
+///
+/// The LP test decides most cases in closed form and calls the LP solver only when it has to:
+/// inconsistent equalities are infeasible; with no inequality rows, consistent is feasible; a
+/// minimum-norm solution that satisfies the inequalities proves feasibility; a unique solution
+/// that does not disproves it; a one-dimensional solution set is an interval. Only solution sets
+/// of two or more dimensions reach the LP `max t s.t. N_u(v₀ + Z y) ≥ t`.
+///
+/// # Errors
+/// [`FeasibilityError`] if the numerics fail.
+pub fn is_v_feasible(
+    N_n: &DMatrix<f64>,
+    N_u: &DMatrix<f64>,
+    hfvc: &Hfvc,
+    test: VTest,
+    tolerances: &Tolerances,
+) -> Result<bool, FeasibilityError> {
+    let tol = tolerances.positive_margin; // the authors' TOL = 1e-7
+    match test {
+        VTest::Lp => lp_test(N_n, N_u, hfvc, tol),
+        VTest::Authors => Ok(authors_test(N_n, N_u, hfvc, tol)?),
+    }
+}
+
+fn lp_test(
+    N_n: &DMatrix<f64>,
+    N_u: &DMatrix<f64>,
+    hfvc: &Hfvc,
+    tol: f64,
+) -> Result<bool, FeasibilityError> {
+    let (E, e) = equality_system(N_n, hfvc);
+    if !consistent(&E, &e, tol)? {
+        return Ok(false);
+    }
+    if N_u.nrows() == 0 {
+        return Ok(true);
+    }
+    let svd = Svd::new(&E)?;
+    let v0 = svd.solve(&e, RankTolerance::Absolute(tol))?;
+    let c = N_u * &v0;
+    if c.min() >= -tol {
+        return Ok(true);
+    }
+    let Z = svd.null_space(RankTolerance::Absolute(tol));
+    let A = N_u * &Z;
+    match Z.ncols() {
+        0 => Ok(false),
+        1 => Ok(interval_is_nonempty(&A, &c, tol)),
+        d => {
+            let rows: Vec<Vec<f64>> = A.row_iter().map(|r| r.iter().copied().collect()).collect();
+            let problem = SlackProblem {
+                equality: &[],
+                equality_rhs: &[],
+                inequality: &rows,
+                offset: c.as_slice(),
+                bound: VELOCITY_BOX,
+            };
+            Ok(match max_common_slack(&problem, d)? {
+                LpOutcome::Optimal(t) => t >= -tol,
+                LpOutcome::Infeasible => false,
+            })
+        }
+    }
+}
+
+/// Whether some scalar `|y| ≤ VELOCITY_BOX` has `c_i + a_i y ≥ −tol` for every row (A has one
+/// column): the one-dimensional case of the LP, with the same box.
+fn interval_is_nonempty(A: &DMatrix<f64>, c: &DVector<f64>, tol: f64) -> bool {
+    let (mut low, mut high) = (-VELOCITY_BOX, VELOCITY_BOX);
+    for (a, &ci) in A.column(0).iter().zip(c.iter()) {
+        let need = -tol - ci; // a·y ≥ need
+        if *a == 0.0 {
+            if need > 0.0 {
+                return false;
+            }
+        } else if *a > 0.0 {
+            low = low.max(need / a);
+        } else {
+            high = high.min(need / a);
+        }
+    }
+    low <= high
+}
+
+/// The authors' V-test (§7.2, R-2020 definition).
+fn authors_test(
+    N_n: &DMatrix<f64>,
+    N_u: &DMatrix<f64>,
+    hfvc: &Hfvc,
+    tol: f64,
+) -> Result<bool, NoConvergence> {
+    // 1. Reduced row echelon form of N_n, first rank(N_n) rows.
+    let rank_n = if N_n.nrows() == 0 {
+        0
+    } else {
+        Svd::new(N_n)?.rank(RankTolerance::Matlab)
+    };
+    let reduced = rref(N_n).rows(0, rank_n).into_owned();
+    // 2. Λ = [C_v; N'], β = [w_av; 0].
+    let lambda = vstack(&[&hfvc.velocity_constraint(), &reduced]);
+    let mut beta = DVector::zeros(lambda.nrows());
+    for (i, &w) in hfvc.w_av.iter().enumerate() {
+        beta[i] = w;
+    }
+    // 3. Inconsistent equalities.
+    if !consistent(&lambda, &beta, tol)? {
+        return Ok(false);
+    }
+    // 4. One particular solution.
+    let v = if lambda.is_square() {
+        match lambda.clone().lu().solve(&beta) {
+            Some(v) if v.iter().all(|x| x.is_finite()) => v,
+            // MATLAB returns non-finite values for a singular square system; the outcome is
+            // ill-defined and counted as feasible (§7.2 step 4).
+            _ => return Ok(true),
+        }
+    } else {
+        basic_solution(&lambda, &beta)
+    };
+    // 5. Test it.
+    Ok(N_u.nrows() == 0 || (N_u * v).min() >= -tol)
+}

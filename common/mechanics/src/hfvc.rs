@@ -1,0 +1,204 @@
+//! Hybrid servoing, first half: which hand directions are force- and which velocity-controlled,
+//! and the velocity command (`ALGORITHMS.md` §6; the paper's §IV-B, after Hou & Mason 2019).
+//!
+//! All quantities are in the scaled space of §1.4. The directions come from the exact eigen
+//! solution of §6.3, not the authors' randomly seeded gradient method, so the result is
+//! deterministic and converged.
+
+#![allow(non_snake_case)]
+
+use nalgebra::{DMatrix, DVector, Matrix3, RowVector3, SymmetricEigen};
+use thiserror::Error;
+
+use crate::linalg::{NoConvergence, RankTolerance, Svd, null_space, vstack};
+
+/// Absolute singular-value tolerance of the goal-consistency check (§6.5).
+const CONSISTENCY_TOLERANCE: f64 = 1e-7;
+
+/// A hybrid force-velocity control in the scaled space.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Hfvc {
+    /// Number of force-controlled hand directions.
+    pub n_af: usize,
+    /// Number of velocity-controlled hand directions (`n_af + n_av = 3`).
+    pub n_av: usize,
+    /// `R_a = [F; C_h]`: rows 0..n_af are the force directions, the rest the velocity
+    /// directions, acting on the scaled hand twist (and, being orthogonal, on the scaled hand
+    /// wrench).
+    pub r_a: Matrix3<f64>,
+    /// `R_a⁻¹`.
+    pub r_a_inv: Matrix3<f64>,
+    /// Velocity command `C_h ξ_H = w_av` (scaled, each entry ≥ 0 after sign normalization).
+    pub w_av: Vec<f64>,
+}
+
+impl Hfvc {
+    /// The velocity rows `C_h` (n_av × 3).
+    pub fn velocity_rows(&self) -> impl Iterator<Item = RowVector3<f64>> + '_ {
+        (self.n_af..3).map(|i| self.r_a.row(i).into_owned())
+    }
+
+    /// The velocity constraint on the whole `V`: `C_v = [0, C_h]` (n_av × 6), `C_v V = w_av`.
+    pub fn velocity_constraint(&self) -> DMatrix<f64> {
+        DMatrix::from_fn(self.n_av, 6, |i, j| {
+            if j < 3 {
+                0.0
+            } else {
+                self.r_a[(self.n_af + i, j - 3)]
+            }
+        })
+    }
+}
+
+/// Why a mode gets no HFVC.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Error)]
+#[non_exhaustive]
+pub enum HfvcRejection {
+    /// `N_m V = 0, G V = b_G` has no solution: the mode's contacts contradict the goal (§6.5).
+    #[error("the goal contradicts the mode's velocity constraints")]
+    GoalInconsistent,
+    /// The goal adds no direction to the mode's constraints (`n_av = 0`): it is implied by, or
+    /// contradicts, the contacts, and nothing is left to command.
+    #[error("the goal adds no velocity-controlled direction to the contacts")]
+    NothingToCommand,
+    /// The goal would velocity-control every hand direction (`n_av = 3`), leaving no force
+    /// control to keep the contacts.
+    #[error("the goal leaves no force-controlled direction")]
+    NoForceDirection,
+    /// The contacts leave the object more than two free directions (`rank N_m < 4`); the
+    /// authors' method requires at least four independent constraints.
+    #[error("the mode constrains fewer than four directions of V")]
+    UnderConstrained,
+    /// The hand-only directions of the goal's row space are too few for the velocity control.
+    #[error("the goal has too few hand-only directions for a velocity control")]
+    Degenerate,
+    /// A decomposition failed.
+    #[error("a decomposition did not converge")]
+    Numerical,
+}
+
+impl From<NoConvergence> for HfvcRejection {
+    fn from(_: NoConvergence) -> Self {
+        HfvcRejection::Numerical
+    }
+}
+
+/// Whether `N V = 0, G_s V = b` is solvable: `rank([N 0; G_s b]) = rank([N; G_s])` with an
+/// absolute tolerance of 1e-7 on the singular values (§6.5).
+///
+/// # Errors
+/// [`NoConvergence`] on non-finite input.
+pub fn goal_is_consistent(
+    N: &DMatrix<f64>,
+    G_s: &DMatrix<f64>,
+    b: &DVector<f64>,
+) -> Result<bool, NoConvergence> {
+    let NG = vstack(&[N, G_s]);
+    let mut augmented = NG.clone().insert_column(6, 0.0);
+    for (i, &bi) in b.iter().enumerate() {
+        augmented[(N.nrows() + i, 6)] = bi;
+    }
+    let tol = RankTolerance::Absolute(CONSISTENCY_TOLERANCE);
+    Ok(Svd::new(&augmented)?.rank(tol) <= Svd::new(&NG)?.rank(tol))
+}
+
+/// Hybrid servoing for the mode with equality rows `N` (n × 6, scaled) and the goal
+/// `G_s V = b` (scaled G), §6.2 steps 1–10 with the eigen solution of §6.3.
+///
+/// With `check_goal_consistency` (recommended; the authors lack it) a goal that contradicts `N`
+/// is rejected instead of given a least-squares compromise.
+///
+/// When the `n_av`-th and `(n_av+1)`-th eigenvalues of `M = BᵀPB` tie, the velocity subspace
+/// is not unique; when the top two tie with `n_av = 2`, the basis inside it is arbitrary (but
+/// deterministic), so compare the commanded twist and wrench, not `R_a` entries.
+///
+/// # Errors
+/// [`HfvcRejection`] when the mode has no HFVC for this goal.
+pub fn solve_hfvc(
+    N: &DMatrix<f64>,
+    G_s: &DMatrix<f64>,
+    b: &DVector<f64>,
+    check_goal_consistency: bool,
+) -> Result<Hfvc, HfvcRejection> {
+    if check_goal_consistency && !goal_is_consistent(N, G_s, b)? {
+        return Err(HfvcRejection::GoalInconsistent);
+    }
+    let NG = vstack(&[N, G_s]);
+    let svd_N = Svd::new(N)?;
+    let svd_NG = Svd::new(&NG)?;
+    let r_N = svd_N.rank(RankTolerance::Matlab);
+    let r_NG = svd_NG.rank(RankTolerance::Matlab);
+    let n_av = r_NG.saturating_sub(r_N);
+    match n_av {
+        0 => return Err(HfvcRejection::NothingToCommand),
+        3.. => return Err(HfvcRejection::NoForceDirection),
+        _ => {}
+    }
+    if r_N < 4 {
+        return Err(HfvcRejection::UnderConstrained);
+    }
+    let n_af = 3 - n_av;
+
+    // Step 3: B spans the hand-only directions of the row space of [N; G_s].
+    let null_NG = svd_NG.null_space(RankTolerance::Matlab);
+    let mut hand_only = null_NG.transpose().insert_rows(null_NG.ncols(), 3, 0.0);
+    for k in 0..3 {
+        hand_only[(null_NG.ncols() + k, k)] = 1.0;
+    }
+    let B = null_space(&hand_only, RankTolerance::Matlab)?;
+    if B.ncols() < n_av {
+        return Err(HfvcRejection::Degenerate);
+    }
+
+    // Step 4: any solution of [N; G_s] v = [0; b].
+    let mut rhs = DVector::zeros(NG.nrows());
+    rhs.rows_mut(N.nrows(), b.len()).copy_from(b);
+    let v_star = svd_NG.solve(&rhs, RankTolerance::Matlab)?;
+
+    // Steps 5–6: P projects onto the free motions; the directions are the top eigenvectors of
+    // M = BᵀPB.
+    let U = svd_N.null_space(RankTolerance::Matlab);
+    let P = &U * U.transpose();
+    let M = B.transpose() * P * &B;
+    let M = (&M + M.transpose()) * 0.5;
+    let eigen = SymmetricEigen::try_new(M, f64::EPSILON, 10_000).ok_or(HfvcRejection::Numerical)?;
+    let mut order: Vec<usize> = (0..eigen.eigenvalues.len()).collect();
+    order.sort_by(|&i, &j| eigen.eigenvalues[j].total_cmp(&eigen.eigenvalues[i]));
+
+    // Steps 7–9.
+    let mut r_a = Matrix3::zeros();
+    let mut w_av = Vec::with_capacity(n_av);
+    let mut C_h = DMatrix::zeros(n_av, 3);
+    for (row, &k) in order.iter().take(n_av).enumerate() {
+        let c = &B * eigen.eigenvectors.column(k);
+        let w = c.dot(&v_star);
+        // Step 10: rows with a negative command are flipped so that w_av ≥ 0.
+        let sign = if w < 0.0 { -1.0 } else { 1.0 };
+        for j in 0..3 {
+            C_h[(row, j)] = sign * c[3 + j];
+        }
+        w_av.push(sign * w);
+    }
+    let F = null_space(&C_h, RankTolerance::Matlab)?;
+    if F.ncols() != n_af {
+        return Err(HfvcRejection::Degenerate);
+    }
+    for i in 0..n_af {
+        for j in 0..3 {
+            r_a[(i, j)] = F[(j, i)];
+        }
+    }
+    for i in 0..n_av {
+        for j in 0..3 {
+            r_a[(n_af + i, j)] = C_h[(i, j)];
+        }
+    }
+    let r_a_inv = r_a.try_inverse().ok_or(HfvcRejection::Degenerate)?;
+    Ok(Hfvc {
+        n_af,
+        n_av,
+        r_a,
+        r_a_inv,
+        w_av,
+    })
+}

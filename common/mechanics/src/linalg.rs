@@ -1,0 +1,288 @@
+//! Small dense linear algebra with explicit rank tolerances (ranks, null spaces, least squares),
+//! the MATLAB conventions that the authors' numbers depend on (`ALGORITHMS.md` §13.3–§13.4).
+
+use nalgebra::{DMatrix, DVector, SVD};
+use thiserror::Error;
+
+/// A decomposition did not converge (only possible for non-finite input).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Error)]
+#[error("singular value decomposition did not converge")]
+pub struct NoConvergence;
+
+/// How small a singular value must be to count as zero.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum RankTolerance {
+    /// MATLAB's default, `max(rows, cols) · eps · σ_max`.
+    Matlab,
+    /// A fixed threshold.
+    Absolute(f64),
+}
+
+/// Singular values (descending) and the full right-singular basis of a matrix.
+#[derive(Debug, Clone)]
+pub struct Svd {
+    rows: usize,
+    cols: usize,
+    singular_values: Vec<f64>,
+    /// `cols × cols`, orthonormal columns; the first `rank` span the row space.
+    v: DMatrix<f64>,
+    svd: SVD<f64, nalgebra::Dyn, nalgebra::Dyn>,
+}
+
+impl Svd {
+    /// Decomposes `m`. Rows are padded with zeros to at least `cols` so the right-singular
+    /// basis is complete (padding does not change the row space).
+    ///
+    /// # Errors
+    /// [`NoConvergence`] on non-finite input.
+    pub fn new(m: &DMatrix<f64>) -> Result<Self, NoConvergence> {
+        let (rows, cols) = m.shape();
+        let padded = if rows < cols {
+            let mut p = DMatrix::zeros(cols, cols);
+            p.view_mut((0, 0), (rows, cols)).copy_from(m);
+            p
+        } else {
+            m.clone()
+        };
+        let svd = SVD::try_new(padded, true, true, f64::EPSILON, 10_000).ok_or(NoConvergence)?;
+        let v_t = svd.v_t.as_ref().ok_or(NoConvergence)?;
+        let v = v_t.transpose();
+        Ok(Self {
+            rows,
+            cols,
+            singular_values: svd.singular_values.iter().copied().collect(),
+            v,
+            svd,
+        })
+    }
+
+    /// The zero threshold for `tolerance`.
+    fn threshold(&self, tolerance: RankTolerance) -> f64 {
+        match tolerance {
+            RankTolerance::Matlab => {
+                let sigma_max = self.singular_values.first().copied().unwrap_or(0.0);
+                self.rows.max(self.cols) as f64 * f64::EPSILON * sigma_max
+            }
+            RankTolerance::Absolute(t) => t,
+        }
+    }
+
+    /// Numerical rank.
+    pub fn rank(&self, tolerance: RankTolerance) -> usize {
+        let threshold = self.threshold(tolerance);
+        self.singular_values
+            .iter()
+            .filter(|s| **s > threshold)
+            .count()
+    }
+
+    /// Orthonormal basis of the null space, as columns (`cols × (cols − rank)`).
+    pub fn null_space(&self, tolerance: RankTolerance) -> DMatrix<f64> {
+        let r = self.rank(tolerance);
+        self.v.columns(r, self.cols - r).into_owned()
+    }
+
+    /// Minimum-norm least-squares solution of `m x = rhs`.
+    ///
+    /// # Errors
+    /// [`NoConvergence`] if the stored factors are missing (cannot happen after `new`).
+    pub fn solve(
+        &self,
+        rhs: &DVector<f64>,
+        tolerance: RankTolerance,
+    ) -> Result<DVector<f64>, NoConvergence> {
+        let mut padded = DVector::zeros(self.rows.max(self.cols));
+        padded.rows_mut(0, self.rows).copy_from(rhs);
+        let threshold = self.threshold(tolerance);
+        self.svd
+            .solve(&padded, threshold.max(0.0))
+            .map_err(|_| NoConvergence)
+    }
+}
+
+/// Rank of `m`.
+///
+/// # Errors
+/// [`NoConvergence`] on non-finite input.
+pub fn rank(m: &DMatrix<f64>, tolerance: RankTolerance) -> Result<usize, NoConvergence> {
+    if m.nrows() == 0 {
+        return Ok(0);
+    }
+    Ok(Svd::new(m)?.rank(tolerance))
+}
+
+/// Orthonormal null-space basis of `m` (columns).
+///
+/// # Errors
+/// [`NoConvergence`] on non-finite input.
+pub fn null_space(
+    m: &DMatrix<f64>,
+    tolerance: RankTolerance,
+) -> Result<DMatrix<f64>, NoConvergence> {
+    if m.nrows() == 0 {
+        return Ok(DMatrix::identity(m.ncols(), m.ncols()));
+    }
+    Ok(Svd::new(m)?.null_space(tolerance))
+}
+
+/// Stacks matrices with the same number of columns vertically.
+pub fn vstack(blocks: &[&DMatrix<f64>]) -> DMatrix<f64> {
+    let cols = blocks.first().map_or(0, |b| b.ncols());
+    let rows = blocks.iter().map(|b| b.nrows()).sum();
+    let mut out = DMatrix::zeros(rows, cols);
+    let mut at = 0;
+    for b in blocks {
+        out.view_mut((at, 0), (b.nrows(), cols)).copy_from(*b);
+        at += b.nrows();
+    }
+    out
+}
+
+/// Reduced row echelon form as MATLAB's `rref`: Gauss–Jordan with partial pivoting on the
+/// largest |entry| of each column, tolerance `max(m, n) · eps · ‖A‖_∞`, columns below it zeroed.
+pub fn rref(a: &DMatrix<f64>) -> DMatrix<f64> {
+    let mut a = a.clone();
+    let (m, n) = a.shape();
+    let norm_inf = a
+        .row_iter()
+        .map(|r| r.iter().map(|v| v.abs()).sum::<f64>())
+        .fold(0.0, f64::max);
+    let tol = m.max(n) as f64 * f64::EPSILON * norm_inf;
+    let mut row = 0;
+    for col in 0..n {
+        if row >= m {
+            break;
+        }
+        let (pivot, value) = (row..m)
+            .map(|i| (i, a[(i, col)].abs()))
+            .fold((row, -1.0), |best, x| if x.1 > best.1 { x } else { best });
+        if value <= tol {
+            for i in row..m {
+                a[(i, col)] = 0.0;
+            }
+            continue;
+        }
+        a.swap_rows(row, pivot);
+        let p = a[(row, col)];
+        for j in col..n {
+            a[(row, j)] /= p;
+        }
+        for i in 0..m {
+            if i != row {
+                let factor = a[(i, col)];
+                if factor != 0.0 {
+                    for j in col..n {
+                        a[(i, j)] -= factor * a[(row, j)];
+                    }
+                }
+            }
+        }
+        row += 1;
+    }
+    a
+}
+
+/// The *basic* least-squares solution of `a x = b` that MATLAB's `linsolve` gives for a
+/// non-square matrix: Householder QR with column pivoting (largest remaining column norm),
+/// numerical rank `r` with tolerance `max(m, n) · eps · |R₁₁|`, the pivot variables from
+/// `R₁:ᵣ,₁:ᵣ⁻¹ (Qᵀb)₁:ᵣ` and all other variables zero.
+pub fn basic_solution(a: &DMatrix<f64>, b: &DVector<f64>) -> DVector<f64> {
+    let (m, n) = a.shape();
+    let mut r = a.clone();
+    let mut qtb = b.clone();
+    let mut perm: Vec<usize> = (0..n).collect();
+    let steps = m.min(n);
+    for k in 0..steps {
+        let (best, _) = (k..n)
+            .map(|j| (j, r.view((k, j), (m - k, 1)).norm_squared()))
+            .fold((k, -1.0), |best, x| if x.1 > best.1 { x } else { best });
+        r.swap_columns(k, best);
+        perm.swap(k, best);
+        let x = r.view((k, k), (m - k, 1)).into_owned();
+        let alpha = -x[0].signum() * x.norm();
+        if alpha == 0.0 {
+            continue;
+        }
+        let mut v = x;
+        v[0] -= alpha;
+        let v_norm2 = v.norm_squared();
+        if v_norm2 == 0.0 {
+            continue;
+        }
+        for j in k..n {
+            let dot: f64 = (0..m - k).map(|i| v[i] * r[(k + i, j)]).sum();
+            let f = 2.0 * dot / v_norm2;
+            for i in 0..m - k {
+                r[(k + i, j)] -= f * v[i];
+            }
+        }
+        let dot: f64 = (0..m - k).map(|i| v[i] * qtb[k + i]).sum();
+        let f = 2.0 * dot / v_norm2;
+        for i in 0..m - k {
+            qtb[k + i] -= f * v[i];
+        }
+    }
+    let tol = m.max(n) as f64 * f64::EPSILON * r.get((0, 0)).map_or(0.0, |v| v.abs());
+    let rank = (0..steps).take_while(|&i| r[(i, i)].abs() > tol).count();
+    let mut xp = DVector::zeros(rank);
+    for i in (0..rank).rev() {
+        let s: f64 = (i + 1..rank).map(|j| r[(i, j)] * xp[j]).sum();
+        xp[i] = (qtb[i] - s) / r[(i, i)];
+    }
+    let mut x = DVector::zeros(n);
+    for i in 0..rank {
+        x[perm[i]] = xp[i];
+    }
+    x
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn null_space_of_a_wide_matrix_is_complete() {
+        let m = DMatrix::from_row_slice(2, 4, &[1.0, 0.0, 0.0, 0.0, 0.0, 1.0, 1.0, 0.0]);
+        let z = null_space(&m, RankTolerance::Matlab).expect("finite");
+        assert_eq!(z.shape(), (4, 2));
+        assert!((&m * &z).amax() < 1e-14);
+        assert!((z.transpose() * &z - DMatrix::identity(2, 2)).amax() < 1e-14);
+    }
+
+    #[test]
+    fn rref_matches_hand_elimination() {
+        let a = DMatrix::from_row_slice(3, 3, &[1.0, 2.0, 3.0, 2.0, 4.0, 6.0, 1.0, 0.0, 1.0]);
+        let expected =
+            DMatrix::from_row_slice(3, 3, &[1.0, 0.0, 1.0, 0.0, 1.0, 1.0, 0.0, 0.0, 0.0]);
+        assert!((rref(&a) - expected).amax() < 1e-14);
+    }
+
+    #[test]
+    fn basic_solution_zeroes_the_non_pivot_variables() {
+        // x + 2y = 4: the pivot is the larger column (y), so x = 0, y = 2.
+        let a = DMatrix::from_row_slice(1, 2, &[1.0, 2.0]);
+        let x = basic_solution(&a, &DVector::from_vec(vec![4.0]));
+        assert!((x - DVector::from_vec(vec![0.0, 2.0])).amax() < 1e-14);
+        // An over-determined consistent system is solved exactly.
+        let a = DMatrix::from_row_slice(3, 2, &[1.0, 0.0, 0.0, 1.0, 1.0, 1.0]);
+        let x = basic_solution(&a, &DVector::from_vec(vec![1.0, 2.0, 3.0]));
+        assert!((x - DVector::from_vec(vec![1.0, 2.0])).amax() < 1e-14);
+    }
+
+    #[test]
+    fn rank_uses_the_tolerance() {
+        let m = DMatrix::from_row_slice(2, 2, &[1.0, 0.0, 0.0, 1e-9]);
+        assert_eq!(rank(&m, RankTolerance::Matlab).expect("finite"), 2);
+        assert_eq!(rank(&m, RankTolerance::Absolute(1e-7)).expect("finite"), 1);
+    }
+
+    #[test]
+    fn solve_gives_the_minimum_norm_solution() {
+        let m = DMatrix::from_row_slice(1, 2, &[1.0, 1.0]);
+        let x = Svd::new(&m)
+            .expect("finite")
+            .solve(&DVector::from_vec(vec![2.0]), RankTolerance::Matlab)
+            .expect("solvable");
+        assert!((x - DVector::from_vec(vec![1.0, 1.0])).amax() < 1e-14);
+    }
+}
