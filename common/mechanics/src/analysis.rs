@@ -4,8 +4,8 @@
 use nalgebra::Vector3;
 
 use crate::cone::{Cone3, ConeError};
-use crate::enumeration::shared_grasp_modes;
-use crate::jacobian::{ContactJacobians, ModeLengthError, ModeRows};
+use crate::enumeration::body_mode_lists;
+use crate::jacobian::{ContactJacobians, Generator, ModeLengthError, ModeRows};
 use crate::margin::{MarginError, PhiG, PhiGVariant, phi_g};
 use crate::mode::Mode;
 use crate::scene::Scene;
@@ -99,22 +99,20 @@ pub struct ModeSet {
     pub candidates: Vec<usize>,
 }
 
-/// Analyses one mode: its cones, their intersection and Φ_g.
-///
-/// # Errors
-/// [`ModeLengthError`] if the mode does not have one letter per contact.
-pub fn analyze_mode(
-    jacobians: &ContactJacobians,
+/// The generators' wrenches.
+fn wrenches(generators: &[Generator]) -> Vec<Vector3<f64>> {
+    generators.iter().map(|g| g.wrench).collect()
+}
+
+/// The verdict of a mode's cones: intersection, F-feasibility and Φ_g.
+fn combine(
     mode: &Mode,
+    rows: ModeRows,
+    env_cone: Result<Cone3, ConeError>,
+    hand_cone: Result<Cone3, ConeError>,
     settings: &AnalysisSettings,
-) -> Result<ModeAnalysis, ModeLengthError> {
-    let rows = jacobians.mode_rows(mode)?;
+) -> ModeAnalysis {
     let tol = &settings.tolerances;
-    let wrenches = |g: &[crate::jacobian::Generator]| -> Vec<Vector3<f64>> {
-        g.iter().map(|g| g.wrench).collect()
-    };
-    let env_cone = Cone3::from_generators(&wrenches(&rows.env_generators), tol);
-    let hand_cone = Cone3::from_generators(&wrenches(&rows.hand_generators), tol);
     let outcome = match (&env_cone, &hand_cone) {
         (Ok(env), Ok(hand)) => match env.intersection(hand, tol) {
             Ok(c) if c.is_zero() => Ok(ConeOutcome::Infeasible),
@@ -127,22 +125,59 @@ pub fn analyze_mode(
         },
         (Err(e), _) | (_, Err(e)) => Err(e.clone()),
     };
-    Ok(ModeAnalysis {
+    ModeAnalysis {
         mode: mode.clone(),
         rows,
         env_cone,
         hand_cone,
         outcome,
-    })
+    }
+}
+
+/// Analyses one mode: its cones, their intersection and Φ_g.
+///
+/// # Errors
+/// [`ModeLengthError`] if the mode does not have one letter per contact.
+pub fn analyze_mode(
+    jacobians: &ContactJacobians,
+    mode: &Mode,
+    settings: &AnalysisSettings,
+) -> Result<ModeAnalysis, ModeLengthError> {
+    let rows = jacobians.mode_rows(mode)?;
+    let tol = &settings.tolerances;
+    let env_cone = Cone3::from_generators(&wrenches(&rows.env_generators), tol);
+    let hand_cone = Cone3::from_generators(&wrenches(&rows.hand_generators), tol);
+    Ok(combine(mode, rows, env_cone, hand_cone, settings))
 }
 
 /// Enumerates the shared-grasp modes of `scene` and analyses each (Algorithm 1, lines 1–7).
+///
+/// The environment cone of a mode depends only on its environment letters and the hand cone
+/// only on its hand letters, so each is built once per per-body mode, not once per mode.
 pub fn analyze_modes(scene: &Scene, settings: &AnalysisSettings) -> ModeSet {
+    let tol = &settings.tolerances;
     let jacobians = ContactJacobians::new(scene);
-    let modes: Vec<ModeAnalysis> = shared_grasp_modes(scene, &settings.tolerances)
-        .iter()
-        .filter_map(|m| analyze_mode(&jacobians, m, settings).ok())
-        .collect();
+    let (env_list, hand_list) = body_mode_lists(scene, tol);
+    let mut hand_cones: Vec<Result<Cone3, ConeError>> = Vec::with_capacity(hand_list.len());
+    let mut modes = Vec::with_capacity(env_list.len() * hand_list.len());
+    for env in &env_list {
+        let mut env_cone: Option<Result<Cone3, ConeError>> = None;
+        for (j, hand) in hand_list.iter().enumerate() {
+            let mode = env.concat(hand);
+            // Modes come from the scene's own lists, so their length always matches.
+            let Ok(rows) = jacobians.mode_rows(&mode) else {
+                continue;
+            };
+            let env_cone = env_cone
+                .get_or_insert_with(|| Cone3::from_generators(&wrenches(&rows.env_generators), tol))
+                .clone();
+            if hand_cones.len() <= j {
+                hand_cones.push(Cone3::from_generators(&wrenches(&rows.hand_generators), tol));
+            }
+            let hand_cone = hand_cones[j].clone();
+            modes.push(combine(&mode, rows, env_cone, hand_cone, settings));
+        }
+    }
     let candidates = modes
         .iter()
         .enumerate()

@@ -9,6 +9,7 @@
 //! lies where two independent constraints are active, so it is among the candidates.
 
 use nalgebra::Vector3;
+use smallvec::SmallVec;
 use thiserror::Error;
 
 use crate::tolerances::Tolerances;
@@ -23,14 +24,21 @@ pub struct HalfSpace {
     pub spanned_by: Option<(usize, usize)>,
 }
 
+/// Inline capacity of the per-cone lists: the cones of the paper have at most 8 generators and
+/// 8 half-spaces, and Algorithm 1 builds hundreds of cones per plan, so they live on the stack.
+const INLINE: usize = 8;
+
+/// Unit vectors of one cone (generators or normals).
+type Rays = SmallVec<[Vector3<f64>; INLINE]>;
+
 /// A convex polyhedral cone in R³ given by generators (columns of the paper's cone matrices).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Cone3 {
-    generators: Vec<Vector3<f64>>,
-    sources: Vec<usize>,
-    extreme: Vec<bool>,
+    generators: Rays,
+    sources: SmallVec<[usize; INLINE]>,
+    extreme: SmallVec<[bool; INLINE]>,
     rank: usize,
-    half_spaces: Vec<HalfSpace>,
+    half_spaces: SmallVec<[HalfSpace; INLINE]>,
     pointed: bool,
 }
 
@@ -102,7 +110,7 @@ pub(crate) fn orthogonal_unit(u: &Vector3<f64>) -> Vector3<f64> {
     v / v.norm()
 }
 
-fn push_unique(half_spaces: &mut Vec<HalfSpace>, candidate: HalfSpace, tolerance: f64) {
+fn push_unique(half_spaces: &mut SmallVec<[HalfSpace; INLINE]>, candidate: HalfSpace, tolerance: f64) {
     if half_spaces
         .iter()
         .all(|h| (h.normal - candidate.normal).norm() > tolerance)
@@ -115,11 +123,11 @@ impl Cone3 {
     /// The zero cone `{0}`.
     pub fn zero() -> Self {
         Self {
-            generators: Vec::new(),
-            sources: Vec::new(),
-            extreme: Vec::new(),
+            generators: SmallVec::new(),
+            sources: SmallVec::new(),
+            extreme: SmallVec::new(),
             rank: 0,
-            half_spaces: Vec::new(),
+            half_spaces: SmallVec::new(),
             pointed: true,
         }
     }
@@ -134,8 +142,8 @@ impl Cone3 {
         generators: &[Vector3<f64>],
         tolerances: &Tolerances,
     ) -> Result<Self, ConeError> {
-        let mut units: Vec<Vector3<f64>> = Vec::with_capacity(generators.len());
-        let mut sources = Vec::with_capacity(generators.len());
+        let mut units = Rays::new();
+        let mut sources = SmallVec::new();
         for (index, g) in generators.iter().enumerate() {
             if !g.iter().all(|v| v.is_finite()) {
                 return Err(ConeError::NonFiniteGenerator { index });
@@ -155,7 +163,7 @@ impl Cone3 {
         }
         let (rank, plane_normal) = rank_and_plane(&units, tolerances.rank);
         let supports = |n: &Vector3<f64>| units.iter().all(|g| n.dot(g) >= -tolerances.support);
-        let mut half_spaces = Vec::new();
+        let mut half_spaces = SmallVec::new();
         let normal_dedup = 1e-9;
         match (rank, plane_normal) {
             (3, _) => {
@@ -219,10 +227,10 @@ impl Cone3 {
                 }
             }
         }
-        let normals: Vec<Vector3<f64>> = half_spaces.iter().map(|h| h.normal).collect();
+        let normals: Rays = half_spaces.iter().map(|h| h.normal).collect();
         let pointed = rank_and_plane(&normals, tolerances.rank).0 == 3;
         let mut cone = Self {
-            extreme: vec![true; units.len()],
+            extreme: SmallVec::from_elem(true, units.len()),
             generators: units,
             sources,
             rank,
@@ -241,7 +249,7 @@ impl Cone3 {
 
     /// Rank of the half-space normals active at `x`.
     fn active_rank(&self, x: &Vector3<f64>, tolerances: &Tolerances) -> usize {
-        let active: Vec<Vector3<f64>> = self
+        let active: Rays = self
             .half_spaces
             .iter()
             .filter(|h| h.normal.dot(x).abs() <= tolerances.membership)
@@ -319,10 +327,10 @@ impl Cone3 {
     /// # Errors
     /// [`ConeError::IntersectionNotPointed`] when the intersection contains a line.
     pub fn intersection(&self, other: &Cone3, tolerances: &Tolerances) -> Result<Cone3, ConeError> {
-        if self.is_zero() || other.is_zero() {
+        if self.is_zero() || other.is_zero() || self.separates(other, tolerances) {
             return Ok(Cone3::zero());
         }
-        let normals: Vec<Vector3<f64>> = self
+        let normals: SmallVec<[Vector3<f64>; 2 * INLINE]> = self
             .half_spaces
             .iter()
             .chain(&other.half_spaces)
@@ -331,7 +339,7 @@ impl Cone3 {
         if rank_and_plane(&normals, tolerances.rank).0 < 3 {
             return Err(ConeError::IntersectionNotPointed);
         }
-        let mut candidates: Vec<Vector3<f64>> = self
+        let mut candidates: SmallVec<[Vector3<f64>; 8 * INLINE]> = self
             .generators
             .iter()
             .chain(&other.generators)
@@ -347,7 +355,7 @@ impl Cone3 {
                 }
             }
         }
-        let mut rays: Vec<Vector3<f64>> = Vec::new();
+        let mut rays: SmallVec<[Vector3<f64>; 2 * INLINE]> = SmallVec::new();
         for x in candidates {
             let inside = self.contains(&x, tolerances) && other.contains(&x, tolerances);
             let new = rays.iter().all(|r| (r - x).norm() >= tolerances.dedup);
@@ -355,10 +363,10 @@ impl Cone3 {
                 rays.push(x);
             }
         }
-        let extreme: Vec<Vector3<f64>> = rays
+        let extreme: Rays = rays
             .into_iter()
             .filter(|x| {
-                let active: Vec<Vector3<f64>> = normals
+                let active: SmallVec<[Vector3<f64>; 2 * INLINE]> = normals
                     .iter()
                     .filter(|n| n.dot(x).abs() <= tolerances.membership)
                     .copied()
@@ -369,17 +377,31 @@ impl Cone3 {
         Cone3::from_generators(&extreme, tolerances)
     }
 
+    /// Whether a half-space of one cone strictly excludes every generator of the other. Then
+    /// every non-zero vector of the other cone lies more than [`Tolerances::membership`]
+    /// outside, so the intersection is `{0}`: a cheap exit for the common F-infeasible case.
+    fn separates(&self, other: &Cone3, tolerances: &Tolerances) -> bool {
+        let excludes = |a: &Cone3, b: &Cone3| {
+            a.half_spaces.iter().any(|h| {
+                b.generators
+                    .iter()
+                    .all(|g| h.normal.dot(g) < -tolerances.membership)
+            })
+        };
+        excludes(self, other) || excludes(other, self)
+    }
+
     /// The authors' "same cone" test (§5.2): as many extreme rays, matching one to one with a
     /// Frobenius-norm difference below [`Tolerances::same_cone`].
     pub fn same_as(&self, other: &Cone3, tolerances: &Tolerances) -> bool {
-        let mine: Vec<&Vector3<f64>> = self.extreme_rays().collect();
-        let theirs: Vec<&Vector3<f64>> = other.extreme_rays().collect();
+        let mine: SmallVec<[&Vector3<f64>; INLINE]> = self.extreme_rays().collect();
+        let theirs: SmallVec<[&Vector3<f64>; INLINE]> = other.extreme_rays().collect();
         if mine.len() != theirs.len() {
             return false;
         }
         // Rays of one cone are at least `dedup` ≫ `same_cone` apart, so matching each ray to its
         // nearest unused partner is the optimal permutation whenever one within tolerance exists.
-        let mut used = vec![false; theirs.len()];
+        let mut used: SmallVec<[bool; INLINE]> = SmallVec::from_elem(false, theirs.len());
         let mut squared = 0.0;
         for x in mine {
             let best = theirs

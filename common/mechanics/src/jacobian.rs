@@ -191,10 +191,10 @@ impl ContactJacobians {
             });
         }
         let mut rows = ModeRows {
-            equality: Vec::new(),
-            inequality: Vec::new(),
-            env_generators: Vec::new(),
-            hand_generators: Vec::new(),
+            equality: Vec::with_capacity(2 * contacts),
+            inequality: Vec::with_capacity(contacts),
+            env_generators: Vec::with_capacity(2 * self.env_velocity.len()),
+            hand_generators: Vec::with_capacity(2 * self.hand_velocity.len()),
         };
         let n_env = self.env_velocity.len();
         let (env_mode, hand_mode) = mode.0.split_at(n_env);
