@@ -5,10 +5,14 @@ use std::hint::black_box;
 use std::path::Path;
 
 use criterion::{Criterion, criterion_group, criterion_main};
-use sg_mechanics::{AnalysisSettings, PlannerSettings, Scene, Tolerances, analyze_modes, plan, shared_grasp_modes};
+use sg_mechanics::{
+    AnalysisSettings, PlannerSettings, Scene, Tolerances, analyze_modes, plan, shared_grasp_modes,
+};
 
 fn scene(file: &str) -> Scene {
-    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../config/scenes").join(file);
+    let path = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../../config/scenes")
+        .join(file);
     let text = std::fs::read_to_string(&path).expect("scene file readable");
     Scene::from_json(&text).expect("valid scene")
 }

@@ -1,6 +1,8 @@
 //! Every mode of a scene with its cones, F-feasibility and Φ_g (`ALGORITHMS.md` §4–§5; the
 //! first half of Algorithm 1, lines 1–7).
 
+use std::sync::Arc;
+
 use nalgebra::Vector3;
 
 use crate::cone::{Cone3, ConeError};
@@ -46,10 +48,11 @@ pub struct ModeAnalysis {
     pub mode: Mode,
     /// The rows and generators it selects.
     pub rows: ModeRows,
-    /// `C_e^(m)`, or why it could not be built.
-    pub env_cone: Result<Cone3, ConeError>,
-    /// `C_h^(m)`, or why it could not be built.
-    pub hand_cone: Result<Cone3, ConeError>,
+    /// `C_e^(m)`, or why it could not be built (shared by the modes with the same environment
+    /// letters).
+    pub env_cone: Result<Arc<Cone3>, ConeError>,
+    /// `C_h^(m)`, or why it could not be built (shared by the modes with the same hand letters).
+    pub hand_cone: Result<Arc<Cone3>, ConeError>,
     /// The verdict of the cones.
     pub outcome: Result<ConeOutcome, ConeError>,
 }
@@ -108,8 +111,8 @@ fn wrenches(generators: &[Generator]) -> Vec<Vector3<f64>> {
 fn combine(
     mode: &Mode,
     rows: ModeRows,
-    env_cone: Result<Cone3, ConeError>,
-    hand_cone: Result<Cone3, ConeError>,
+    env_cone: Result<Arc<Cone3>, ConeError>,
+    hand_cone: Result<Arc<Cone3>, ConeError>,
     settings: &AnalysisSettings,
 ) -> ModeAnalysis {
     let tol = &settings.tolerances;
@@ -145,8 +148,8 @@ pub fn analyze_mode(
 ) -> Result<ModeAnalysis, ModeLengthError> {
     let rows = jacobians.mode_rows(mode)?;
     let tol = &settings.tolerances;
-    let env_cone = Cone3::from_generators(&wrenches(&rows.env_generators), tol);
-    let hand_cone = Cone3::from_generators(&wrenches(&rows.hand_generators), tol);
+    let env_cone = Cone3::from_generators(&wrenches(&rows.env_generators), tol).map(Arc::new);
+    let hand_cone = Cone3::from_generators(&wrenches(&rows.hand_generators), tol).map(Arc::new);
     Ok(combine(mode, rows, env_cone, hand_cone, settings))
 }
 
@@ -158,10 +161,10 @@ pub fn analyze_modes(scene: &Scene, settings: &AnalysisSettings) -> ModeSet {
     let tol = &settings.tolerances;
     let jacobians = ContactJacobians::new(scene);
     let (env_list, hand_list) = body_mode_lists(scene, tol);
-    let mut hand_cones: Vec<Result<Cone3, ConeError>> = Vec::with_capacity(hand_list.len());
+    let mut hand_cones: Vec<Result<Arc<Cone3>, ConeError>> = Vec::with_capacity(hand_list.len());
     let mut modes = Vec::with_capacity(env_list.len() * hand_list.len());
     for env in &env_list {
-        let mut env_cone: Option<Result<Cone3, ConeError>> = None;
+        let mut env_cone: Option<Result<Arc<Cone3>, ConeError>> = None;
         for (j, hand) in hand_list.iter().enumerate() {
             let mode = env.concat(hand);
             // Modes come from the scene's own lists, so their length always matches.
@@ -169,10 +172,14 @@ pub fn analyze_modes(scene: &Scene, settings: &AnalysisSettings) -> ModeSet {
                 continue;
             };
             let env_cone = env_cone
-                .get_or_insert_with(|| Cone3::from_generators(&wrenches(&rows.env_generators), tol))
+                .get_or_insert_with(|| {
+                    Cone3::from_generators(&wrenches(&rows.env_generators), tol).map(Arc::new)
+                })
                 .clone();
             if hand_cones.len() <= j {
-                hand_cones.push(Cone3::from_generators(&wrenches(&rows.hand_generators), tol));
+                hand_cones.push(
+                    Cone3::from_generators(&wrenches(&rows.hand_generators), tol).map(Arc::new),
+                );
             }
             let hand_cone = hand_cones[j].clone();
             modes.push(combine(&mode, rows, env_cone, hand_cone, settings));

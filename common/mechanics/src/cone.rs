@@ -110,7 +110,11 @@ pub(crate) fn orthogonal_unit(u: &Vector3<f64>) -> Vector3<f64> {
     v / v.norm()
 }
 
-fn push_unique(half_spaces: &mut SmallVec<[HalfSpace; INLINE]>, candidate: HalfSpace, tolerance: f64) {
+fn push_unique(
+    half_spaces: &mut SmallVec<[HalfSpace; INLINE]>,
+    candidate: HalfSpace,
+    tolerance: f64,
+) {
     if half_spaces
         .iter()
         .all(|h| (h.normal - candidate.normal).norm() > tolerance)

@@ -21,10 +21,11 @@ use std::f64::consts::PI;
 
 use nalgebra::{Vector2, Vector3};
 use sg_geometry::{contact_screw, right_of};
+use smallvec::SmallVec;
 
 use crate::cone::orthogonal_unit;
 use crate::mode::{ContactMode, Mode};
-use crate::scene::{Contact, Scene};
+use crate::scene::{Contact, MAX_CONTACTS, Scene};
 use crate::tolerances::Tolerances;
 
 /// Sign of `x` with a dead band: `-1`, `0` or `1`.
@@ -51,19 +52,33 @@ fn hyperplanes(points_normals: &[(Vector2<f64>, Vector2<f64>)], length: f64) -> 
         .collect()
 }
 
-/// The mode of a sign vector over `[a_1, d_1, …]`, or `None` if it penetrates some contact.
-fn pattern_of(signs: &[i8]) -> Option<Mode> {
-    signs
-        .chunks_exact(2)
-        .map(|ad| match (ad[0], ad[1]) {
-            (a, _) if a < 0 => None,
-            (a, _) if a > 0 => Some(ContactMode::Separating),
-            (_, 0) => Some(ContactMode::Fixed),
-            (_, d) if d > 0 => Some(ContactMode::SlidingRight),
-            _ => Some(ContactMode::SlidingLeft),
-        })
-        .collect::<Option<Vec<_>>>()
-        .map(Mode)
+/// Sign vectors live on the stack: at most 2 · 16 hyperplanes per body.
+type Signs = SmallVec<[i8; 2 * MAX_CONTACTS]>;
+
+/// The mode of a sign vector over `[a_1, d_1, …]` packed as base-4 digits of its letter codes,
+/// first contact most significant (so numeric order is the authors' lexicographic order), or
+/// `None` if it penetrates some contact.
+fn pattern_of(signs: &[i8]) -> Option<u64> {
+    signs.chunks_exact(2).try_fold(0u64, |code, ad| {
+        let letter = match (ad[0], ad[1]) {
+            (a, _) if a < 0 => return None,
+            (a, _) if a > 0 => ContactMode::Separating,
+            (_, 0) => ContactMode::Fixed,
+            (_, d) if d > 0 => ContactMode::SlidingRight,
+            _ => ContactMode::SlidingLeft,
+        };
+        Some(code * 4 + letter as u64)
+    })
+}
+
+/// The mode of a packed pattern of `n` contacts.
+fn unpack(code: u64, n: usize) -> Mode {
+    Mode(
+        (0..n)
+            .rev()
+            .map(|k| ContactMode::ALL[((code >> (2 * k)) & 3) as usize])
+            .collect(),
+    )
 }
 
 /// Every contact mode of one body realized by a non-zero twist, sorted lexicographically by
@@ -80,13 +95,12 @@ pub fn enumerate_body_modes(
 ) -> Vec<Mode> {
     let planes = hyperplanes(points_normals, length);
     let tol = tolerances.mode_enumeration;
-    let mut modes = BTreeSet::new();
+    let mut modes: BTreeSet<u64> = BTreeSet::new();
     if planes.is_empty() {
-        modes.insert(Mode(Vec::new()));
-        return modes.into_iter().collect();
+        return vec![Mode(Vec::new())];
     }
     let signs_at =
-        |x: &Vector3<f64>| -> Vec<i8> { planes.iter().map(|h| sign(h.dot(x), tol)).collect() };
+        |x: &Vector3<f64>| -> Signs { planes.iter().map(|h| sign(h.dot(x), tol)).collect() };
     let parallel = |a: &Vector3<f64>, b: &Vector3<f64>| a.cross(b).norm() <= tol;
     let mut record = |signs: &[i8]| {
         if let Some(mode) = pattern_of(signs) {
@@ -123,8 +137,14 @@ pub fn enumerate_body_modes(
                 [phi.rem_euclid(2.0 * PI), (phi + PI).rem_euclid(2.0 * PI)]
             })
             .collect();
+        // Lines closer than the tolerance are one line (concurrent planes, e.g. contacts with
+        // parallel normals, cut X in the same line up to rounding); a sliver between two copies
+        // would be a face that does not exist. The list is circular: 0 and 2π are one angle.
         angles.sort_by(f64::total_cmp);
-        angles.dedup_by(|a, b| (*a - *b).abs() <= 1e-12);
+        angles.dedup_by(|a, b| (*a - *b).abs() <= tol);
+        if angles.len() > 1 && angles[0] + 2.0 * PI - angles[angles.len() - 1] <= tol {
+            angles.pop();
+        }
         let samples: Vec<Vector3<f64>> = if angles.is_empty() {
             vec![b1]
         } else {
@@ -142,7 +162,7 @@ pub fn enumerate_body_modes(
                 .collect()
         };
         for y in samples {
-            let on_plane: Vec<i8> = planes
+            let on_plane: Signs = planes
                 .iter()
                 .map(|h| {
                     if parallel(h, hx) {
@@ -154,7 +174,7 @@ pub fn enumerate_body_modes(
                 .collect();
             record(&on_plane);
             for side in [1.0, -1.0] {
-                let beside: Vec<i8> = planes
+                let beside: Signs = planes
                     .iter()
                     .zip(&on_plane)
                     .map(|(h, &s)| {
@@ -169,7 +189,8 @@ pub fn enumerate_body_modes(
             }
         }
     }
-    modes.into_iter().collect()
+    let n = points_normals.len();
+    modes.into_iter().map(|code| unpack(code, n)).collect()
 }
 
 /// One body's list after the authors' post-processing (§3.2): all-separating removed, all-fixed

@@ -7,7 +7,7 @@ use nalgebra::{DMatrix, DVector, Vector3};
 use thiserror::Error;
 
 use crate::cone::{Cone3, ConeError};
-use crate::hfvc::Hfvc;
+use crate::hfvc::{Hfvc, ModeConstraints};
 use crate::linalg::{NoConvergence, RankTolerance, Svd, basic_solution, rref, vstack};
 use crate::solver::{LpError, LpOutcome, SlackProblem, max_common_slack};
 use crate::tolerances::Tolerances;
@@ -62,33 +62,17 @@ pub fn is_crashing(hfvc: &Hfvc, all_fixed_cone: &Cone3, tolerances: &Tolerances)
     }
 }
 
-/// The equality system `[N_n; C_v] V = [0; w_av]` of a V-feasibility test.
-fn equality_system(N_n: &DMatrix<f64>, hfvc: &Hfvc) -> (DMatrix<f64>, DVector<f64>) {
-    let E = vstack(&[N_n, &hfvc.velocity_constraint()]);
-    let mut e = DVector::zeros(E.nrows());
-    for (i, &w) in hfvc.w_av.iter().enumerate() {
-        e[N_n.nrows() + i] = w;
-    }
-    (E, e)
-}
-
 /// `rank([A b]) = rank(A)` with the absolute tolerance `TOL` (§7.2 step 3).
 fn consistent(A: &DMatrix<f64>, b: &DVector<f64>, tol: f64) -> Result<bool, NoConvergence> {
     let augmented = A.clone().insert_column(A.ncols(), 0.0);
     let mut augmented = augmented;
     augmented.set_column(A.ncols(), b);
     let t = RankTolerance::Absolute(tol);
-    Ok(Svd::new(&augmented)?.rank(t) == Svd::new(A)?.rank(t))
+    Ok(Svd::values(&augmented)?.rank(t) == Svd::values(A)?.rank(t))
 }
 
 /// Whether mode n (equality rows `N_n`, inequality rows `N_u`, both n × 6 scaled) is
-/// V-feasible under `hfvc`.
-///
-/// The LP test decides most cases in closed form and calls the LP solver only when it has to:
-/// inconsistent equalities are infeasible; with no inequality rows, consistent is feasible; a
-/// minimum-norm solution that satisfies the inequalities proves feasibility; a unique solution
-/// that does not disproves it; a one-dimensional solution set is an interval. Only solution sets
-/// of two or more dimensions reach the LP `max t s.t. N_u(v₀ + Z y) ≥ t`.
+/// V-feasible under `hfvc`. See [`is_v_feasible_for`].
 ///
 /// # Errors
 /// [`FeasibilityError`] if the numerics fail.
@@ -99,34 +83,72 @@ pub fn is_v_feasible(
     test: VTest,
     tolerances: &Tolerances,
 ) -> Result<bool, FeasibilityError> {
+    let constraints = ModeConstraints::new(N_n)?;
+    let on_free = N_u * &constraints.free_motions;
+    is_v_feasible_for(&constraints, N_u, &on_free, hfvc, test, tolerances)
+}
+
+/// V-feasibility on already decomposed constraints; `inequality_on_free` is `N_u U` for the
+/// free-motion basis `U` of `constraints`.
+///
+/// The LP test works on the free motions `V = U z` of mode n and decides most cases in closed
+/// form, calling the LP solver only when it has to:
+///
+/// ```text
+/// C_v U z = w_av inconsistent        → infeasible
+/// no inequality rows                 → feasible
+/// N_u U z₀ ≥ −TOL (z₀ minimum norm)   → feasible
+/// unique z₀                          → infeasible
+/// one-dimensional solution set       → an interval
+/// otherwise                          → max t s.t. N_u U (z₀ + Z y) ≥ t   (clarabel)
+/// ```
+///
+/// # Errors
+/// [`FeasibilityError`] if the numerics fail.
+pub fn is_v_feasible_for(
+    constraints: &ModeConstraints,
+    N_u: &DMatrix<f64>,
+    inequality_on_free: &DMatrix<f64>,
+    hfvc: &Hfvc,
+    test: VTest,
+    tolerances: &Tolerances,
+) -> Result<bool, FeasibilityError> {
     let tol = tolerances.positive_margin; // the authors' TOL = 1e-7
     match test {
-        VTest::Lp => lp_test(N_n, N_u, hfvc, tol),
-        VTest::Authors => Ok(authors_test(N_n, N_u, hfvc, tol)?),
+        VTest::Lp => lp_test(&constraints.free_motions, inequality_on_free, hfvc, tol),
+        VTest::Authors => Ok(authors_test(&constraints.rows, N_u, hfvc, tol)?),
     }
 }
 
 fn lp_test(
-    N_n: &DMatrix<f64>,
-    N_u: &DMatrix<f64>,
+    U: &DMatrix<f64>,
+    A_free: &DMatrix<f64>,
     hfvc: &Hfvc,
     tol: f64,
 ) -> Result<bool, FeasibilityError> {
-    let (E, e) = equality_system(N_n, hfvc);
-    if !consistent(&E, &e, tol)? {
+    let w = DVector::from_column_slice(&hfvc.w_av);
+    let k = U.ncols();
+    if k == 0 {
+        // V = 0 is the only motion: consistent only with a zero command, and then feasible.
+        return Ok(w.amax() <= tol);
+    }
+    // C_v U = C_h · (hand rows of U).
+    let C_h = DMatrix::from_fn(hfvc.n_av, 3, |i, j| hfvc.r_a[(hfvc.n_af + i, j)]);
+    let M = C_h * U.rows(3, 3);
+    let svd = Svd::new(&M)?;
+    let z0 = svd.solve(&w, RankTolerance::Absolute(tol))?;
+    if (&M * &z0 - &w).amax() > tol {
         return Ok(false);
     }
-    if N_u.nrows() == 0 {
+    if A_free.nrows() == 0 {
         return Ok(true);
     }
-    let svd = Svd::new(&E)?;
-    let v0 = svd.solve(&e, RankTolerance::Absolute(tol))?;
-    let c = N_u * &v0;
+    let c = A_free * &z0;
     if c.min() >= -tol {
         return Ok(true);
     }
-    let Z = svd.null_space(RankTolerance::Absolute(tol));
-    let A = N_u * &Z;
+    let Z = svd.null_space(RankTolerance::Absolute(tol))?;
+    let A = A_free * &Z;
     match Z.ncols() {
         0 => Ok(false),
         1 => Ok(interval_is_nonempty(&A, &c, tol)),
@@ -177,7 +199,7 @@ fn authors_test(
     let rank_n = if N_n.nrows() == 0 {
         0
     } else {
-        Svd::new(N_n)?.rank(RankTolerance::Matlab)
+        Svd::values(N_n)?.rank(RankTolerance::Matlab)
     };
     let reduced = rref(N_n).rows(0, rank_n).into_owned();
     // 2. Λ = [C_v; N'], β = [w_av; 0].

@@ -93,13 +93,57 @@ pub fn goal_is_consistent(
     G_s: &DMatrix<f64>,
     b: &DVector<f64>,
 ) -> Result<bool, NoConvergence> {
-    let NG = vstack(&[N, G_s]);
-    let mut augmented = NG.clone().insert_column(6, 0.0);
-    for (i, &bi) in b.iter().enumerate() {
-        augmented[(N.nrows() + i, 6)] = bi;
-    }
+    let free = Svd::right(N)?.null_space(RankTolerance::Matlab)?;
+    reduced_goal_consistent(&(G_s * &free), b)
+}
+
+/// `rank([GU b]) = rank(GU)` (absolute 1e-7): the goal restricted to the free motions `U` of
+/// the contacts (`V = U z`) is solvable. Equivalent to the full test of [`goal_is_consistent`]
+/// because `N V = 0 ⇔ V = U z`.
+fn reduced_goal_consistent(GU: &DMatrix<f64>, b: &DVector<f64>) -> Result<bool, NoConvergence> {
     let tol = RankTolerance::Absolute(CONSISTENCY_TOLERANCE);
-    Ok(Svd::new(&augmented)?.rank(tol) <= Svd::new(&NG)?.rank(tol))
+    if GU.ncols() == 0 {
+        return Ok(b.amax() <= CONSISTENCY_TOLERANCE);
+    }
+    let mut augmented = GU.clone().insert_column(GU.ncols(), 0.0);
+    augmented.set_column(GU.ncols(), b);
+    Ok(Svd::values(&augmented)?.rank(tol) <= Svd::values(GU)?.rank(tol))
+}
+
+/// The contact constraints of a mode, decomposed once and reused for every goal: the rows
+/// `N`, an orthonormal basis `U` of the free motions `{V : N V = 0}` and `rank N` (MATLAB's
+/// tolerance).
+#[derive(Debug, Clone, PartialEq)]
+pub struct ModeConstraints {
+    /// `N_m` (n × 6, scaled).
+    pub rows: DMatrix<f64>,
+    /// `U` (6 × (6 − rank)), orthonormal columns spanning `null(N_m)`.
+    pub free_motions: DMatrix<f64>,
+    /// `rank N_m`.
+    pub rank: usize,
+}
+
+impl ModeConstraints {
+    /// Decomposes `N`.
+    ///
+    /// # Errors
+    /// [`NoConvergence`] on non-finite input.
+    pub fn new(N: &DMatrix<f64>) -> Result<Self, NoConvergence> {
+        let (rank, free_motions) = if N.nrows() == 0 {
+            (0, DMatrix::identity(6, 6))
+        } else {
+            let svd = Svd::right(N)?;
+            (
+                svd.rank(RankTolerance::Matlab),
+                svd.null_space(RankTolerance::Matlab)?,
+            )
+        };
+        Ok(Self {
+            rows: N.clone(),
+            free_motions,
+            rank,
+        })
+    }
 }
 
 /// Hybrid servoing for the mode with equality rows `N` (n × 6, scaled) and the goal
@@ -120,62 +164,96 @@ pub fn solve_hfvc(
     b: &DVector<f64>,
     check_goal_consistency: bool,
 ) -> Result<Hfvc, HfvcRejection> {
-    if check_goal_consistency && !goal_is_consistent(N, G_s, b)? {
+    solve_hfvc_for(&ModeConstraints::new(N)?, G_s, b, check_goal_consistency)
+}
+
+/// [`solve_hfvc`] on already decomposed constraints. Everything is computed on the free
+/// motions `V = U z` of the contacts, so the decompositions are of matrices with at most
+/// three columns:
+///
+/// ```text
+/// rank [N; G_s] − rank N = rank(G_s U)            (n_av)
+/// null [N; G_s]          = U · null(G_s U)
+/// B                      = [0; null(Z_hᵀ)]       (Z_h: hand rows of null [N; G_s])
+/// M = BᵀPB               = (UᵀB)ᵀ(UᵀB)           (P = U Uᵀ)
+/// v*                     = U · pinv(G_s U) b      (any exact solution; least squares on
+///                                                  [N; G_s] when the goal is inconsistent)
+/// ```
+///
+/// # Errors
+/// [`HfvcRejection`] when the mode has no HFVC for this goal.
+pub fn solve_hfvc_for(
+    constraints: &ModeConstraints,
+    G_s: &DMatrix<f64>,
+    b: &DVector<f64>,
+    check_goal_consistency: bool,
+) -> Result<Hfvc, HfvcRejection> {
+    let U = &constraints.free_motions;
+    let N = &constraints.rows;
+    let GU = G_s * U;
+    let consistent = reduced_goal_consistent(&GU, b)?;
+    if check_goal_consistency && !consistent {
         return Err(HfvcRejection::GoalInconsistent);
     }
-    let NG = vstack(&[N, G_s]);
-    let svd_N = Svd::new(N)?;
-    let svd_NG = Svd::new(&NG)?;
-    let r_N = svd_N.rank(RankTolerance::Matlab);
-    let r_NG = svd_NG.rank(RankTolerance::Matlab);
-    let n_av = r_NG.saturating_sub(r_N);
+    // MATLAB's rank tolerance for [N; G_s], with its largest singular value bounded by the
+    // Frobenius norm.
+    let stacked_rows = N.nrows() + G_s.nrows();
+    let scale = (N.norm_squared() + G_s.norm_squared()).sqrt();
+    let rank_tol = RankTolerance::Absolute(stacked_rows.max(6) as f64 * f64::EPSILON * scale);
+    let svd_GU = if GU.ncols() == 0 {
+        None
+    } else {
+        Some(Svd::new(&GU)?)
+    };
+    let n_av = svd_GU.as_ref().map_or(0, |s| s.rank(rank_tol));
     match n_av {
         0 => return Err(HfvcRejection::NothingToCommand),
         3.. => return Err(HfvcRejection::NoForceDirection),
         _ => {}
     }
-    if r_N < 4 {
+    if constraints.rank < 4 {
         return Err(HfvcRejection::UnderConstrained);
     }
+    let svd_GU = svd_GU.ok_or(HfvcRejection::Degenerate)?;
     let n_af = 3 - n_av;
 
     // Step 3: B spans the hand-only directions of the row space of [N; G_s].
-    let null_NG = svd_NG.null_space(RankTolerance::Matlab);
-    let mut hand_only = null_NG.transpose().insert_rows(null_NG.ncols(), 3, 0.0);
-    for k in 0..3 {
-        hand_only[(null_NG.ncols() + k, k)] = 1.0;
-    }
-    let B = null_space(&hand_only, RankTolerance::Matlab)?;
-    if B.ncols() < n_av {
+    let null_NG = U * svd_GU.null_space(rank_tol)?;
+    let Z_h_t = null_NG.rows(3, 3).transpose();
+    let B_h = null_space(&Z_h_t, RankTolerance::Matlab)?;
+    if B_h.ncols() < n_av {
         return Err(HfvcRejection::Degenerate);
     }
 
-    // Step 4: any solution of [N; G_s] v = [0; b].
-    let mut rhs = DVector::zeros(NG.nrows());
-    rhs.rows_mut(N.nrows(), b.len()).copy_from(b);
-    let v_star = svd_NG.solve(&rhs, RankTolerance::Matlab)?;
+    // Step 4: a solution of [N; G_s] v = [0; b].
+    let v_star = if consistent {
+        U * svd_GU.solve(b, rank_tol)?
+    } else {
+        let NG = vstack(&[N, G_s]);
+        let mut rhs = DVector::zeros(NG.nrows());
+        rhs.rows_mut(N.nrows(), b.len()).copy_from(b);
+        Svd::new(&NG)?.solve(&rhs, RankTolerance::Matlab)?
+    };
 
-    // Steps 5–6: P projects onto the free motions; the directions are the top eigenvectors of
-    // M = BᵀPB.
-    let U = svd_N.null_space(RankTolerance::Matlab);
-    let P = &U * U.transpose();
-    let M = B.transpose() * P * &B;
+    // Steps 5–6: the top eigenvectors of M = BᵀPB.
+    let W = U.rows(3, 3).transpose() * &B_h;
+    let M = W.transpose() * &W;
     let M = (&M + M.transpose()) * 0.5;
     let eigen = SymmetricEigen::try_new(M, f64::EPSILON, 10_000).ok_or(HfvcRejection::Numerical)?;
     let mut order: Vec<usize> = (0..eigen.eigenvalues.len()).collect();
     order.sort_by(|&i, &j| eigen.eigenvalues[j].total_cmp(&eigen.eigenvalues[i]));
 
-    // Steps 7–9.
+    // Steps 7–10.
     let mut r_a = Matrix3::zeros();
     let mut w_av = Vec::with_capacity(n_av);
     let mut C_h = DMatrix::zeros(n_av, 3);
     for (row, &k) in order.iter().take(n_av).enumerate() {
-        let c = &B * eigen.eigenvectors.column(k);
-        let w = c.dot(&v_star);
-        // Step 10: rows with a negative command are flipped so that w_av ≥ 0.
+        let c_h = &B_h * eigen.eigenvectors.column(k);
+        let w = c_h.dot(&v_star.rows(3, 3));
+        // Rows with a negative command are flipped so that w_av ≥ 0.
         let sign = if w < 0.0 { -1.0 } else { 1.0 };
         for j in 0..3 {
-            C_h[(row, j)] = sign * c[3 + j];
+            C_h[(row, j)] = sign * c_h[j];
         }
         w_av.push(sign * w);
     }

@@ -1,7 +1,7 @@
 //! Small dense linear algebra with explicit rank tolerances (ranks, null spaces, least squares),
 //! the MATLAB conventions that the authors' numbers depend on (`ALGORITHMS.md` §13.3–§13.4).
 
-use nalgebra::{DMatrix, DVector, SVD};
+use nalgebra::{DMatrix, DVector, Matrix6, SVD};
 use thiserror::Error;
 
 /// A decomposition did not converge (only possible for non-finite input).
@@ -18,25 +18,64 @@ pub enum RankTolerance {
     Absolute(f64),
 }
 
-/// Singular values (descending) and the full right-singular basis of a matrix.
+/// Which factors a decomposition computes: singular values always, and the singular vectors
+/// only where they are used (computing U costs about as much as the rest).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Factors {
+    Values,
+    Right,
+    Both,
+}
+
+/// Singular values (descending) and, as requested, the full right-singular basis and the
+/// left factor of a matrix.
 #[derive(Debug, Clone)]
 pub struct Svd {
     rows: usize,
     cols: usize,
     singular_values: Vec<f64>,
-    /// `cols × cols`, orthonormal columns; the first `rank` span the row space.
-    v: DMatrix<f64>,
-    svd: SVD<f64, nalgebra::Dyn, nalgebra::Dyn>,
+    /// Left singular vectors as columns (padded rows × min dimension), when computed.
+    u: Option<DMatrix<f64>>,
+    /// Right singular vectors as rows (`cols × cols`), when computed.
+    v_t: Option<DMatrix<f64>>,
 }
 
 impl Svd {
-    /// Decomposes `m`. Rows are padded with zeros to at least `cols` so the right-singular
-    /// basis is complete (padding does not change the row space).
+    /// Decomposes `m` with both factors (for [`Svd::solve`] and [`Svd::null_space`]).
     ///
     /// # Errors
     /// [`NoConvergence`] on non-finite input.
     pub fn new(m: &DMatrix<f64>) -> Result<Self, NoConvergence> {
+        Self::with(m, Factors::Both)
+    }
+
+    /// Decomposes `m` for [`Svd::rank`] and [`Svd::null_space`] only.
+    ///
+    /// # Errors
+    /// [`NoConvergence`] on non-finite input.
+    pub fn right(m: &DMatrix<f64>) -> Result<Self, NoConvergence> {
+        Self::with(m, Factors::Right)
+    }
+
+    /// Decomposes `m` for [`Svd::rank`] only.
+    ///
+    /// # Errors
+    /// [`NoConvergence`] on non-finite input.
+    pub fn values(m: &DMatrix<f64>) -> Result<Self, NoConvergence> {
+        Self::with(m, Factors::Values)
+    }
+
+    /// Rows are padded with zeros to at least `cols` so the right-singular basis is complete
+    /// (padding does not change the row space). A single row is decomposed in closed form
+    /// (σ = ‖m‖, V from a Householder reflection): Algorithm 1 meets hundreds of them.
+    fn with(m: &DMatrix<f64>, factors: Factors) -> Result<Self, NoConvergence> {
         let (rows, cols) = m.shape();
+        if rows == 1 {
+            return Self::single_row(m, factors);
+        }
+        if cols == 6 && factors != Factors::Both {
+            return Self::six_columns(m, factors);
+        }
         let padded = if rows < cols {
             let mut p = DMatrix::zeros(cols, cols);
             p.view_mut((0, 0), (rows, cols)).copy_from(m);
@@ -44,15 +83,84 @@ impl Svd {
         } else {
             m.clone()
         };
-        let svd = SVD::try_new(padded, true, true, f64::EPSILON, 10_000).ok_or(NoConvergence)?;
-        let v_t = svd.v_t.as_ref().ok_or(NoConvergence)?;
-        let v = v_t.transpose();
+        let (want_u, want_v) = match factors {
+            Factors::Values => (false, false),
+            Factors::Right => (false, true),
+            Factors::Both => (true, true),
+        };
+        let svd =
+            SVD::try_new(padded, want_u, want_v, f64::EPSILON, 10_000).ok_or(NoConvergence)?;
         Ok(Self {
             rows,
             cols,
             singular_values: svd.singular_values.iter().copied().collect(),
-            v,
-            svd,
+            u: svd.u,
+            v_t: svd.v_t,
+        })
+    }
+
+    /// Matrices acting on `V` (6 columns) without the left factor: reduce to a 6 × 6 matrix
+    /// with the same singular values and right singular vectors (zero-padding below 6 rows, the
+    /// `R` of a QR factorization above), then decompose it on the stack.
+    fn six_columns(m: &DMatrix<f64>, factors: Factors) -> Result<Self, NoConvergence> {
+        let rows = m.nrows();
+        let square: Matrix6<f64> = if rows <= 6 {
+            let mut p = Matrix6::zeros();
+            p.view_mut((0, 0), (rows, 6)).copy_from(m);
+            p
+        } else {
+            let r = m.clone().qr().r();
+            let mut p = Matrix6::zeros();
+            p.view_mut((0, 0), (r.nrows(), 6)).copy_from(&r);
+            p
+        };
+        let want_v = factors == Factors::Right;
+        let svd = SVD::try_new(square, false, want_v, f64::EPSILON, 10_000).ok_or(NoConvergence)?;
+        Ok(Self {
+            rows,
+            cols: 6,
+            singular_values: svd.singular_values.iter().copied().collect(),
+            u: None,
+            v_t: svd.v_t.map(|v| DMatrix::from_fn(6, 6, |i, j| v[(i, j)])),
+        })
+    }
+
+    fn single_row(m: &DMatrix<f64>, factors: Factors) -> Result<Self, NoConvergence> {
+        let cols = m.ncols();
+        if !m.iter().all(|v| v.is_finite()) {
+            return Err(NoConvergence);
+        }
+        let sigma = m.norm();
+        let mut singular_values = vec![0.0; cols];
+        if let Some(first) = singular_values.first_mut() {
+            *first = sigma;
+        }
+        let v_t = (factors != Factors::Values).then(|| {
+            if sigma == 0.0 {
+                return DMatrix::identity(cols, cols);
+            }
+            // Householder reflection H with H e₁ = m̂: its rows are an orthonormal basis whose
+            // first row is m̂ (H is symmetric).
+            let unit = m.row(0).transpose() / sigma;
+            let mut v = unit.clone();
+            let s = if unit[0] >= 0.0 { 1.0 } else { -1.0 };
+            v[0] += s;
+            let h = DMatrix::identity(cols, cols) - (&v * v.transpose()) * (2.0 / v.norm_squared());
+            // H e₁ = −s m̂, so −s·H has m̂ as its first row and an orthonormal basis of m̂⊥ as
+            // the others.
+            -s * h
+        });
+        let u = (factors == Factors::Both).then(|| {
+            let mut u = DMatrix::zeros(cols.max(1), cols);
+            u[(0, 0)] = 1.0;
+            u
+        });
+        Ok(Self {
+            rows: 1,
+            cols,
+            singular_values,
+            u,
+            v_t,
         })
     }
 
@@ -77,26 +185,39 @@ impl Svd {
     }
 
     /// Orthonormal basis of the null space, as columns (`cols × (cols − rank)`).
-    pub fn null_space(&self, tolerance: RankTolerance) -> DMatrix<f64> {
-        let r = self.rank(tolerance);
-        self.v.columns(r, self.cols - r).into_owned()
-    }
-
-    /// Minimum-norm least-squares solution of `m x = rhs`.
     ///
     /// # Errors
-    /// [`NoConvergence`] if the stored factors are missing (cannot happen after `new`).
+    /// [`NoConvergence`] if the decomposition was made without its right factor.
+    pub fn null_space(&self, tolerance: RankTolerance) -> Result<DMatrix<f64>, NoConvergence> {
+        let r = self.rank(tolerance);
+        let v_t = self.v_t.as_ref().ok_or(NoConvergence)?;
+        Ok(v_t.rows(r, self.cols - r).transpose())
+    }
+
+    /// Minimum-norm least-squares solution of `m x = rhs`: `Σ (uᵢᵀ rhs / σᵢ) vᵢ` over the
+    /// singular values above the threshold.
+    ///
+    /// # Errors
+    /// [`NoConvergence`] if the decomposition was made without both factors.
     pub fn solve(
         &self,
         rhs: &DVector<f64>,
         tolerance: RankTolerance,
     ) -> Result<DVector<f64>, NoConvergence> {
-        let mut padded = DVector::zeros(self.rows.max(self.cols));
-        padded.rows_mut(0, self.rows).copy_from(rhs);
-        let threshold = self.threshold(tolerance);
-        self.svd
-            .solve(&padded, threshold.max(0.0))
-            .map_err(|_| NoConvergence)
+        let (u, v_t) = (
+            self.u.as_ref().ok_or(NoConvergence)?,
+            self.v_t.as_ref().ok_or(NoConvergence)?,
+        );
+        let threshold = self.threshold(tolerance).max(0.0);
+        let mut x = DVector::zeros(self.cols);
+        for (i, &sigma) in self.singular_values.iter().enumerate() {
+            if sigma > threshold {
+                let coefficient: f64 =
+                    (0..self.rows).map(|r| u[(r, i)] * rhs[r]).sum::<f64>() / sigma;
+                x += v_t.row(i).transpose() * coefficient;
+            }
+        }
+        Ok(x)
     }
 }
 
@@ -108,7 +229,7 @@ pub fn rank(m: &DMatrix<f64>, tolerance: RankTolerance) -> Result<usize, NoConve
     if m.nrows() == 0 {
         return Ok(0);
     }
-    Ok(Svd::new(m)?.rank(tolerance))
+    Ok(Svd::values(m)?.rank(tolerance))
 }
 
 /// Orthonormal null-space basis of `m` (columns).
@@ -122,7 +243,7 @@ pub fn null_space(
     if m.nrows() == 0 {
         return Ok(DMatrix::identity(m.ncols(), m.ncols()));
     }
-    Ok(Svd::new(m)?.null_space(tolerance))
+    Svd::right(m)?.null_space(tolerance)
 }
 
 /// Stacks matrices with the same number of columns vertically.
@@ -267,6 +388,54 @@ mod tests {
         let a = DMatrix::from_row_slice(3, 2, &[1.0, 0.0, 0.0, 1.0, 1.0, 1.0]);
         let x = basic_solution(&a, &DVector::from_vec(vec![1.0, 2.0, 3.0]));
         assert!((x - DVector::from_vec(vec![1.0, 2.0])).amax() < 1e-14);
+    }
+
+    #[test]
+    fn a_single_row_decomposes_like_the_general_case() {
+        let m = DMatrix::from_row_slice(1, 3, &[0.3, -1.2, 0.4]);
+        let svd = Svd::new(&m).expect("finite");
+        assert_eq!(svd.rank(RankTolerance::Matlab), 1);
+        let z = svd.null_space(RankTolerance::Matlab).expect("right factor");
+        assert_eq!(z.shape(), (3, 2));
+        assert!((&m * &z).amax() < 1e-15);
+        assert!((z.transpose() * &z - DMatrix::identity(2, 2)).amax() < 1e-15);
+        let x = svd
+            .solve(&DVector::from_vec(vec![2.6]), RankTolerance::Matlab)
+            .expect("both");
+        // The minimum-norm solution is along m.
+        let expected = m.transpose() * (2.6 / m.norm_squared());
+        assert!((x - expected).amax() < 1e-15);
+        let zero = Svd::new(&DMatrix::zeros(1, 2)).expect("finite");
+        assert_eq!(zero.rank(RankTolerance::Absolute(1e-7)), 0);
+        assert_eq!(
+            zero.null_space(RankTolerance::Absolute(1e-7))
+                .expect("right")
+                .ncols(),
+            2
+        );
+    }
+
+    #[test]
+    fn six_column_matrices_of_any_height_keep_their_singular_values() {
+        // 8 × 6 of rank 4, and 3 × 6 of rank 3: the stack path against the general one.
+        let tall = DMatrix::from_fn(8, 6, |i, j| {
+            ((i * 7 + j * 3) % 5) as f64 - 2.0 + (i % 4) as f64 * 0.1 * j as f64
+        });
+        let wide = DMatrix::from_fn(3, 6, |i, j| (i as f64 + 1.0) * (j as f64 - 2.5));
+        for m in [tall, wide] {
+            let fast = Svd::right(&m).expect("finite");
+            let general = Svd::new(&m).expect("finite");
+            for (a, b) in fast.singular_values.iter().zip(&general.singular_values) {
+                assert!((a - b).abs() < 1e-12, "{a} vs {b}");
+            }
+            let rank = general.rank(RankTolerance::Matlab);
+            assert_eq!(fast.rank(RankTolerance::Matlab), rank);
+            let z = fast
+                .null_space(RankTolerance::Matlab)
+                .expect("right factor");
+            assert_eq!(z.ncols(), 6 - rank);
+            assert!((&m * &z).amax() < 1e-12);
+        }
     }
 
     #[test]

@@ -8,8 +8,8 @@ use thiserror::Error;
 
 use crate::analysis::{AnalysisSettings, ModeSet, analyze_modes};
 use crate::cone::{Cone3, ConeError};
-use crate::feasibility::{FeasibilityError, VTest, is_crashing, is_v_feasible};
-use crate::hfvc::{Hfvc, HfvcRejection, solve_hfvc};
+use crate::feasibility::{FeasibilityError, VTest, is_crashing, is_v_feasible_for};
+use crate::hfvc::{Hfvc, HfvcRejection, ModeConstraints, solve_hfvc_for};
 use crate::jacobian::ContactJacobians;
 use crate::mode::Mode;
 use crate::scene::{Scene, VelocityGoal};
@@ -201,36 +201,49 @@ struct Record<'a> {
     mode: &'a Mode,
     cone: &'a Cone3,
     phi_g: f64,
-    equality: DMatrix<f64>,
+    /// `N_m`, decomposed once: it serves as the goal's constraints and as a competitor's.
+    constraints: ModeConstraints,
+    /// `N_u,m`.
     inequality: DMatrix<f64>,
+    /// `N_u,m U`: the inequalities on the free motions.
+    inequality_on_free: DMatrix<f64>,
 }
 
 fn rows_matrix(rows: &[RowVector6<f64>]) -> DMatrix<f64> {
     DMatrix::from_fn(rows.len(), 6, |i, j| rows[i][j])
 }
 
-fn records<'a>(modes: &'a ModeSet, settings: &PlannerSettings) -> Vec<Record<'a>> {
+fn records<'a>(
+    modes: &'a ModeSet,
+    settings: &PlannerSettings,
+) -> Result<Vec<Record<'a>>, PlanError> {
     let tol = settings.analysis.tolerances.positive_margin;
-    modes
-        .modes
-        .iter()
-        .enumerate()
-        .filter_map(|(index, m)| {
-            let cone = m.intersection()?;
-            let phi_g = m.phi_g()?;
-            if settings.drop_zero_margin_modes && phi_g <= tol {
-                return None;
+    let mut records = Vec::new();
+    for (index, m) in modes.modes.iter().enumerate() {
+        let (Some(cone), Some(phi_g)) = (m.intersection(), m.phi_g()) else {
+            continue;
+        };
+        if settings.drop_zero_margin_modes && phi_g <= tol {
+            continue;
+        }
+        let constraints = ModeConstraints::new(&rows_matrix(&m.rows.equality)).map_err(|e| {
+            PlanError::Feasibility {
+                mode: m.mode.to_string(),
+                source: e.into(),
             }
-            Some(Record {
-                index,
-                mode: &m.mode,
-                cone,
-                phi_g,
-                equality: rows_matrix(&m.rows.equality),
-                inequality: rows_matrix(&m.rows.inequality),
-            })
-        })
-        .collect()
+        })?;
+        let inequality = rows_matrix(&m.rows.inequality);
+        records.push(Record {
+            index,
+            mode: &m.mode,
+            cone,
+            phi_g,
+            inequality_on_free: &inequality * &constraints.free_motions,
+            inequality,
+            constraints,
+        });
+    }
+    Ok(records)
 }
 
 /// The goal in the scaled space: `G_s = G · diag(1, 1, 1/L, 1, 1, 1/L)` and `b`.
@@ -256,8 +269,8 @@ impl Context<'_> {
     /// Procedure WrenchStamping for record `r` (§9.1 C).
     fn stamp(&self, r: &Record<'_>) -> Result<Result<Solution, Rejection>, PlanError> {
         let tol = &self.settings.analysis.tolerances;
-        let hfvc = match solve_hfvc(
-            &r.equality,
+        let hfvc = match solve_hfvc_for(
+            &r.constraints,
             &self.g_s,
             &self.b,
             self.settings.check_goal_consistency,
@@ -270,12 +283,18 @@ impl Context<'_> {
             return Ok(Err(Rejection::Crashing));
         }
         let feasible = |n: &Record<'_>| {
-            is_v_feasible(&n.equality, &n.inequality, &hfvc, self.settings.v_test, tol).map_err(
-                |source| PlanError::Feasibility {
-                    mode: r.mode.to_string(),
-                    source,
-                },
+            is_v_feasible_for(
+                &n.constraints,
+                &n.inequality,
+                &n.inequality_on_free,
+                &hfvc,
+                self.settings.v_test,
+                tol,
             )
+            .map_err(|source| PlanError::Feasibility {
+                mode: r.mode.to_string(),
+                source,
+            })
         };
         // The goal first: if it is not V-feasible the others need not be tested.
         if !feasible(r)? {
@@ -359,7 +378,7 @@ fn run(scene: &Scene, settings: &PlannerSettings, only: Option<&Mode>) -> Result
         Err(ConeError::IntersectionNotPointed) => Cone3::zero(),
         Err(e) => return Err(e.into()),
     };
-    let records = records(&modes, settings);
+    let records = records(&modes, settings)?;
     let context = Context {
         records,
         all_fixed,

@@ -145,7 +145,7 @@ fn check_against_brute_force(
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig::with_cases(96))]
+    #![proptest_config(ProptestConfig::with_cases(256))]
 
     #[test]
     fn arrangement_equals_brute_force_on_grid_scenes(contacts in grid_contacts(3)) {
@@ -156,6 +156,30 @@ proptest! {
     fn arrangement_equals_brute_force_on_generic_scenes(contacts in generic_contacts(3)) {
         check_against_brute_force(&contacts)?;
     }
+}
+
+/// Regression: three contacts with parallel and antiparallel normals make their normal planes
+/// meet in one line; rounding left two copies of that line in one plane, and the sliver between
+/// them was reported as the impossible all-separating face.
+#[test]
+fn parallel_normals_give_no_sliver_faces() {
+    let contacts = [
+        (
+            Vector2::new(0.0, 0.0),
+            Vector2::new(-0.7071067811865475, 0.7071067811865476),
+        ),
+        (
+            Vector2::new(-0.08, 0.02),
+            Vector2::new(-0.7071067811865475, 0.7071067811865476),
+        ),
+        (
+            Vector2::new(0.04, -0.06),
+            Vector2::new(0.7071067811865474, -0.7071067811865477),
+        ),
+    ];
+    let modes = enumerate_body_modes(&contacts, 0.15, &Tolerances::default());
+    assert_eq!(letters(&modes), ["rrl", "llr"]);
+    check_against_brute_force(&contacts).expect("equal lists");
 }
 
 #[test]
