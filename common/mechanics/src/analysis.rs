@@ -7,7 +7,7 @@ use nalgebra::Vector3;
 
 use crate::cone::{Cone3, ConeError};
 use crate::enumeration::body_mode_lists;
-use crate::jacobian::{ContactJacobians, Generator, ModeLengthError, ModeRows};
+use crate::jacobian::{ContactJacobians, Generator, ModeLengthError};
 use crate::margin::{MarginError, PhiG, PhiGVariant, phi_g};
 use crate::mode::Mode;
 use crate::scene::Scene;
@@ -44,10 +44,9 @@ pub enum ConeOutcome {
 /// One mode's analysis.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ModeAnalysis {
-    /// The mode (environment letters first).
+    /// The mode (environment letters first). Its rows are
+    /// [`ContactJacobians::mode_rows`]; the analysis needs only the generators.
     pub mode: Mode,
-    /// The rows and generators it selects.
-    pub rows: ModeRows,
     /// `C_e^(m)`, or why it could not be built (shared by the modes with the same environment
     /// letters).
     pub env_cone: Result<Arc<Cone3>, ConeError>,
@@ -109,8 +108,7 @@ fn wrenches(generators: &[Generator]) -> Vec<Vector3<f64>> {
 
 /// The verdict of a mode's cones: intersection, F-feasibility and Φ_g.
 fn combine(
-    mode: &Mode,
-    rows: ModeRows,
+    mode: Mode,
     env_cone: Result<Arc<Cone3>, ConeError>,
     hand_cone: Result<Arc<Cone3>, ConeError>,
     settings: &AnalysisSettings,
@@ -129,8 +127,7 @@ fn combine(
         (Err(e), _) | (_, Err(e)) => Err(e.clone()),
     };
     ModeAnalysis {
-        mode: mode.clone(),
-        rows,
+        mode,
         env_cone,
         hand_cone,
         outcome,
@@ -146,11 +143,25 @@ pub fn analyze_mode(
     mode: &Mode,
     settings: &AnalysisSettings,
 ) -> Result<ModeAnalysis, ModeLengthError> {
-    let rows = jacobians.mode_rows(mode)?;
+    let n_env = jacobians.env_edges.len();
+    let contacts = n_env + jacobians.hand_edges.len();
+    if mode.len() != contacts {
+        return Err(ModeLengthError {
+            mode: mode.to_string(),
+            len: mode.len(),
+            contacts,
+        });
+    }
     let tol = &settings.tolerances;
-    let env_cone = Cone3::from_generators(&wrenches(&rows.env_generators), tol).map(Arc::new);
-    let hand_cone = Cone3::from_generators(&wrenches(&rows.hand_generators), tol).map(Arc::new);
-    Ok(combine(mode, rows, env_cone, hand_cone, settings))
+    let (env, hand) = mode.0.split_at(n_env);
+    let env_cone = Cone3::from_generators(&wrenches(&jacobians.env_generators(env)), tol);
+    let hand_cone = Cone3::from_generators(&wrenches(&jacobians.hand_generators(hand)), tol);
+    Ok(combine(
+        mode.clone(),
+        env_cone.map(Arc::new),
+        hand_cone.map(Arc::new),
+        settings,
+    ))
 }
 
 /// Enumerates the shared-grasp modes of `scene` and analyses each (Algorithm 1, lines 1–7).
@@ -158,31 +169,34 @@ pub fn analyze_mode(
 /// The environment cone of a mode depends only on its environment letters and the hand cone
 /// only on its hand letters, so each is built once per per-body mode, not once per mode.
 pub fn analyze_modes(scene: &Scene, settings: &AnalysisSettings) -> ModeSet {
+    analyze_modes_with(&ContactJacobians::new(scene), scene, settings)
+}
+
+/// [`analyze_modes`] with the scene's Jacobians already built.
+pub fn analyze_modes_with(
+    jacobians: &ContactJacobians,
+    scene: &Scene,
+    settings: &AnalysisSettings,
+) -> ModeSet {
     let tol = &settings.tolerances;
-    let jacobians = ContactJacobians::new(scene);
     let (env_list, hand_list) = body_mode_lists(scene, tol);
-    let mut hand_cones: Vec<Result<Arc<Cone3>, ConeError>> = Vec::with_capacity(hand_list.len());
+    let cone = |generators: Vec<Generator>| {
+        Cone3::from_generators(&wrenches(&generators), tol).map(Arc::new)
+    };
+    let hand_cones: Vec<Result<Arc<Cone3>, ConeError>> = hand_list
+        .iter()
+        .map(|h| cone(jacobians.hand_generators(&h.0)))
+        .collect();
     let mut modes = Vec::with_capacity(env_list.len() * hand_list.len());
     for env in &env_list {
-        let mut env_cone: Option<Result<Arc<Cone3>, ConeError>> = None;
-        for (j, hand) in hand_list.iter().enumerate() {
-            let mode = env.concat(hand);
-            // Modes come from the scene's own lists, so their length always matches.
-            let Ok(rows) = jacobians.mode_rows(&mode) else {
-                continue;
-            };
-            let env_cone = env_cone
-                .get_or_insert_with(|| {
-                    Cone3::from_generators(&wrenches(&rows.env_generators), tol).map(Arc::new)
-                })
-                .clone();
-            if hand_cones.len() <= j {
-                hand_cones.push(
-                    Cone3::from_generators(&wrenches(&rows.hand_generators), tol).map(Arc::new),
-                );
-            }
-            let hand_cone = hand_cones[j].clone();
-            modes.push(combine(&mode, rows, env_cone, hand_cone, settings));
+        let env_cone = cone(jacobians.env_generators(&env.0));
+        for (hand, hand_cone) in hand_list.iter().zip(&hand_cones) {
+            modes.push(combine(
+                env.concat(hand),
+                env_cone.clone(),
+                hand_cone.clone(),
+                settings,
+            ));
         }
     }
     let candidates = modes

@@ -35,13 +35,19 @@ pub enum FeasibilityError {
     Numerical(#[from] NoConvergence),
 }
 
-/// Bound on every scaled velocity in the V-feasibility LP, only to keep it bounded (§13.2).
-const VELOCITY_BOX: f64 = 1e3;
+/// Bound on every free coordinate in the V-feasibility LP, a numerical safeguard only (the LP
+/// maximizes `t ≤ 1`, so it is bounded without it). §13.2 suggests 1e3, which near-degenerate
+/// scenes exceed (nearly parallel table normals put a pivot metres away and need scaled
+/// velocities in the thousands), so the box is far beyond any physical command.
+const VELOCITY_BOX: f64 = 1e6;
 
-/// Whether the velocity-controlled directions can push into the all-fixed cone (eqs.
-/// (10)–(12)): `C_v = cone(−R_a⁻¹(:, n_af..3))` meets `C_AF` away from 0. A row whose command is
-/// zero has no sign, so both of its directions are used (conservative, §12 item 12).
-pub fn is_crashing(hfvc: &Hfvc, all_fixed_cone: &Cone3, tolerances: &Tolerances) -> bool {
+/// The velocity cone `C_v = cone(−R_a⁻¹(:, n_af..3))` (eqs. (10)–(11)): the actions produced by
+/// pushing along the velocity-controlled directions. A row whose command is zero has no sign,
+/// so both of its directions are used (conservative, §12 item 12).
+///
+/// # Errors
+/// [`ConeError`] only for a non-finite `R_a⁻¹`.
+pub fn velocity_cone(hfvc: &Hfvc, tolerances: &Tolerances) -> Result<Cone3, ConeError> {
     let mut generators: Vec<Vector3<f64>> = Vec::with_capacity(2 * hfvc.n_av);
     for (i, &w) in hfvc.w_av.iter().enumerate() {
         let g: Vector3<f64> = -hfvc.r_a_inv.column(hfvc.n_af + i).into_owned();
@@ -50,16 +56,37 @@ pub fn is_crashing(hfvc: &Hfvc, all_fixed_cone: &Cone3, tolerances: &Tolerances)
             generators.push(-g);
         }
     }
-    match Cone3::from_generators(&generators, tolerances) {
-        Ok(c_v) => match all_fixed_cone.intersection(&c_v, tolerances) {
-            Ok(both) => !both.is_zero(),
-            // A common line is a non-zero common wrench.
-            Err(ConeError::IntersectionNotPointed) => true,
-            Err(_) => true,
-        },
-        // Columns of an invertible R_a⁻¹ are finite and non-zero; anything else is unsafe.
-        Err(_) => true,
-    }
+    Cone3::from_generators(&generators, tolerances)
+}
+
+/// Whether the velocity-controlled directions can push into the all-fixed cone (eq. (12)):
+/// `C_v ∩ C_AF ≠ {0}`.
+pub fn is_crashing(hfvc: &Hfvc, all_fixed_cone: &Cone3, tolerances: &Tolerances) -> bool {
+    meets_away_from_zero(
+        velocity_cone(hfvc, tolerances)
+            .and_then(|c_v| all_fixed_cone.intersection(&c_v, tolerances)),
+    )
+}
+
+/// [`is_crashing`] with `C_AF = C_e,all ∩ C_h,all` given by its two cones, so that it also
+/// works when `C_AF` contains a line (and so has no extreme rays): `(C_v ∩ C_e,all) ∩ C_h,all`.
+pub fn is_crashing_into(
+    hfvc: &Hfvc,
+    all_env: &Cone3,
+    all_hand: &Cone3,
+    tolerances: &Tolerances,
+) -> bool {
+    meets_away_from_zero(
+        velocity_cone(hfvc, tolerances)
+            .and_then(|c_v| c_v.intersection(all_env, tolerances))
+            .and_then(|c| c.intersection(all_hand, tolerances)),
+    )
+}
+
+/// Whether an intersection has a non-zero vector. An intersection that contains a line has
+/// one; any other error (an unusable `R_a⁻¹`) counts as crashing too: conservative.
+fn meets_away_from_zero(intersection: Result<Cone3, ConeError>) -> bool {
+    !matches!(intersection, Ok(c) if c.is_zero())
 }
 
 /// `rank([A b]) = rank(A)` with the absolute tolerance `TOL` (§7.2 step 3).

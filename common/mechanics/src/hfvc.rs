@@ -7,7 +7,7 @@
 
 #![allow(non_snake_case)]
 
-use nalgebra::{DMatrix, DVector, Matrix3, RowVector3, SymmetricEigen};
+use nalgebra::{DMatrix, DVector, Matrix3, RowVector3};
 use thiserror::Error;
 
 use crate::linalg::{NoConvergence, RankTolerance, Svd, null_space, vstack};
@@ -235,20 +235,17 @@ pub fn solve_hfvc_for(
         Svd::new(&NG)?.solve(&rhs, RankTolerance::Matlab)?
     };
 
-    // Steps 5–6: the top eigenvectors of M = BᵀPB.
+    // Steps 5–6: the top eigenvectors of M = BᵀPB = WᵀW are the leading right singular
+    // vectors of W (eigenvalues σ², in descending order).
     let W = U.rows(3, 3).transpose() * &B_h;
-    let M = W.transpose() * &W;
-    let M = (&M + M.transpose()) * 0.5;
-    let eigen = SymmetricEigen::try_new(M, f64::EPSILON, 10_000).ok_or(HfvcRejection::Numerical)?;
-    let mut order: Vec<usize> = (0..eigen.eigenvalues.len()).collect();
-    order.sort_by(|&i, &j| eigen.eigenvalues[j].total_cmp(&eigen.eigenvalues[i]));
+    let eigenvectors = Svd::right(&W)?.right_singular_vectors()?;
 
     // Steps 7–10.
     let mut r_a = Matrix3::zeros();
     let mut w_av = Vec::with_capacity(n_av);
     let mut C_h = DMatrix::zeros(n_av, 3);
-    for (row, &k) in order.iter().take(n_av).enumerate() {
-        let c_h = &B_h * eigen.eigenvectors.column(k);
+    for row in 0..n_av {
+        let c_h = &B_h * eigenvectors.row(row).transpose();
         let w = c_h.dot(&v_star.rows(3, 3));
         // Rows with a negative command are flipped so that w_av ≥ 0.
         let sign = if w < 0.0 { -1.0 } else { 1.0 };

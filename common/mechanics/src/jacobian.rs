@@ -176,6 +176,17 @@ impl ContactJacobians {
         edge_matrix(&self.hand_edges)
     }
 
+    /// The generators of `C_e` for the environment letters `letters` (one per environment
+    /// contact; extra or missing letters are ignored).
+    pub fn env_generators(&self, letters: &[ContactMode]) -> Vec<Generator> {
+        body_generators(&self.env_edges, letters)
+    }
+
+    /// The generators of `C_h` for the hand letters `letters`.
+    pub fn hand_generators(&self, letters: &[ContactMode]) -> Vec<Generator> {
+        body_generators(&self.hand_edges, letters)
+    }
+
     /// The rows and generators that `mode` selects (§2.4), contact by contact, environment
     /// contacts first.
     ///
@@ -224,7 +235,7 @@ impl ContactJacobians {
     }
 }
 
-/// The §2.4 table for one contact: velocity rows, then the friction edges that oppose sliding.
+/// The §2.4 table for one contact: its velocity rows, then [`push_generators`].
 fn select(
     letter: ContactMode,
     contact: usize,
@@ -232,6 +243,32 @@ fn select(
     edges: &FrictionEdges,
     equality: &mut Vec<RowVector6<f64>>,
     inequality: &mut Vec<RowVector6<f64>>,
+    generators: &mut Vec<Generator>,
+) {
+    match letter {
+        ContactMode::Separating => inequality.push(velocity.normal),
+        ContactMode::Fixed => {
+            equality.push(velocity.normal);
+            equality.push(velocity.tangent);
+        }
+        ContactMode::SlidingRight => {
+            equality.push(velocity.normal);
+            inequality.push(-velocity.tangent);
+        }
+        ContactMode::SlidingLeft => {
+            equality.push(velocity.normal);
+            inequality.push(velocity.tangent);
+        }
+    }
+    push_generators(letter, contact, edges, generators);
+}
+
+/// The friction edges a letter keeps (§2.4): both for `f`, the left edge for `r` (friction
+/// opposes sliding right), the right edge for `l`, none for `s`.
+fn push_generators(
+    letter: ContactMode,
+    contact: usize,
+    edges: &FrictionEdges,
     generators: &mut Vec<Generator>,
 ) {
     let left = Generator {
@@ -243,24 +280,20 @@ fn select(
         wrench: edges.right,
     };
     match letter {
-        ContactMode::Separating => inequality.push(velocity.normal),
-        ContactMode::Fixed => {
-            equality.push(velocity.normal);
-            equality.push(velocity.tangent);
-            generators.push(left);
-            generators.push(right);
-        }
-        ContactMode::SlidingRight => {
-            equality.push(velocity.normal);
-            inequality.push(-velocity.tangent);
-            generators.push(left);
-        }
-        ContactMode::SlidingLeft => {
-            equality.push(velocity.normal);
-            inequality.push(velocity.tangent);
-            generators.push(right);
-        }
+        ContactMode::Separating => {}
+        ContactMode::Fixed => generators.extend([left, right]),
+        ContactMode::SlidingRight => generators.push(left),
+        ContactMode::SlidingLeft => generators.push(right),
     }
+}
+
+/// The generators that one body's letters select from its edges.
+fn body_generators(edges: &[FrictionEdges], letters: &[ContactMode]) -> Vec<Generator> {
+    let mut generators = Vec::with_capacity(2 * letters.len());
+    for (k, (&letter, e)) in letters.iter().zip(edges).enumerate() {
+        push_generators(letter, k, e, &mut generators);
+    }
+    generators
 }
 
 fn velocity_matrix(rows: &[ContactRows]) -> DMatrix<f64> {

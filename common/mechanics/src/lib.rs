@@ -46,6 +46,7 @@ pub mod tolerances;
 
 pub use analysis::{
     AnalysisSettings, ConeOutcome, ModeAnalysis, ModeSet, analyze_mode, analyze_modes,
+    analyze_modes_with,
 };
 pub use cone::{Cone3, ConeError};
 pub use enumeration::{body_mode_lists, enumerate_body_modes, shared_grasp_modes};

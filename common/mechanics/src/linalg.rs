@@ -1,7 +1,7 @@
 //! Small dense linear algebra with explicit rank tolerances (ranks, null spaces, least squares),
 //! the MATLAB conventions that the authors' numbers depend on (`ALGORITHMS.md` §13.3–§13.4).
 
-use nalgebra::{DMatrix, DVector, Matrix6, SVD};
+use nalgebra::{DMatrix, DVector};
 use thiserror::Error;
 
 /// A decomposition did not converge (only possible for non-finite input).
@@ -17,6 +17,13 @@ pub enum RankTolerance {
     /// A fixed threshold.
     Absolute(f64),
 }
+
+/// A column pair is orthogonal for the Jacobi iteration when `|uₚ·u_q| ≤ JACOBI_EPS ‖uₚ‖ ‖u_q‖`.
+const JACOBI_EPS: f64 = 4.0 * f64::EPSILON;
+
+/// Sweeps after which the Jacobi iteration gives up (it converges quadratically; small
+/// matrices need fewer than ten).
+const JACOBI_MAX_SWEEPS: usize = 60;
 
 /// Which factors a decomposition computes: singular values always, and the singular vectors
 /// only where they are used (computing U costs about as much as the rest).
@@ -65,63 +72,89 @@ impl Svd {
         Self::with(m, Factors::Values)
     }
 
-    /// Rows are padded with zeros to at least `cols` so the right-singular basis is complete
-    /// (padding does not change the row space). A single row is decomposed in closed form
-    /// (σ = ‖m‖, V from a Householder reflection): Algorithm 1 meets hundreds of them.
+    /// A single row is decomposed in closed form (σ = ‖m‖, V from a Householder reflection):
+    /// Algorithm 1 meets hundreds of them. Everything else by one-sided Jacobi.
     fn with(m: &DMatrix<f64>, factors: Factors) -> Result<Self, NoConvergence> {
-        let (rows, cols) = m.shape();
-        if rows == 1 {
+        if m.nrows() == 1 {
             return Self::single_row(m, factors);
         }
-        if cols == 6 && factors != Factors::Both {
-            return Self::six_columns(m, factors);
+        Self::jacobi(m, factors)
+    }
+
+    /// One-sided (Hestenes) Jacobi SVD: rotate pairs of columns of `A` until all are mutually
+    /// orthogonal; then `A V = U Σ` with the column norms as singular values.
+    ///
+    /// Why not nalgebra's SVD: on rank-deficient matrices (our contact Jacobians always are)
+    /// nalgebra 0.35's bidiagonal iteration sometimes converges to a wrong decomposition (its
+    /// issue #1172; reproduced by `nalgebra_fails_here_jacobi_does_not` below, where its
+    /// reconstruction error is 1.6e-2). Jacobi is simple, accurate to the last digits on such
+    /// small matrices, gives the full right-singular basis of a wide matrix without padding,
+    /// and allocates only its two work matrices.
+    fn jacobi(m: &DMatrix<f64>, factors: Factors) -> Result<Self, NoConvergence> {
+        let (rows, cols) = m.shape();
+        if !m.iter().all(|v| v.is_finite()) {
+            return Err(NoConvergence);
         }
-        let padded = if rows < cols {
-            let mut p = DMatrix::zeros(cols, cols);
-            p.view_mut((0, 0), (rows, cols)).copy_from(m);
-            p
-        } else {
-            m.clone()
-        };
-        let (want_u, want_v) = match factors {
-            Factors::Values => (false, false),
-            Factors::Right => (false, true),
-            Factors::Both => (true, true),
-        };
-        let svd =
-            SVD::try_new(padded, want_u, want_v, f64::EPSILON, 10_000).ok_or(NoConvergence)?;
+        let mut a = m.clone();
+        // Columns shorter than this are zero to working precision: rotating them only stirs
+        // rounding noise and would never settle.
+        let negligible = (f64::EPSILON * m.norm()).powi(2);
+        let want_v = factors != Factors::Values;
+        let mut v = DMatrix::identity(cols, cols);
+        let mut converged = false;
+        for _ in 0..JACOBI_MAX_SWEEPS {
+            let mut rotated = false;
+            for p in 0..cols {
+                for q in p + 1..cols {
+                    let alpha = a.column(p).norm_squared();
+                    let beta = a.column(q).norm_squared();
+                    let gamma = a.column(p).dot(&a.column(q));
+                    if alpha <= negligible
+                        || beta <= negligible
+                        || gamma.abs() <= JACOBI_EPS * (alpha * beta).sqrt()
+                    {
+                        continue;
+                    }
+                    rotated = true;
+                    let zeta = (beta - alpha) / (2.0 * gamma);
+                    let t = zeta.signum() / (zeta.abs() + (1.0 + zeta * zeta).sqrt());
+                    let c = 1.0 / (1.0 + t * t).sqrt();
+                    let s = c * t;
+                    rotate_columns(&mut a, p, q, c, s);
+                    if want_v {
+                        rotate_columns(&mut v, p, q, c, s);
+                    }
+                }
+            }
+            if !rotated {
+                converged = true;
+                break;
+            }
+        }
+        if !converged {
+            return Err(NoConvergence);
+        }
+        let norms: Vec<f64> = (0..cols).map(|j| a.column(j).norm()).collect();
+        let mut order: Vec<usize> = (0..cols).collect();
+        order.sort_by(|&i, &j| norms[j].total_cmp(&norms[i]));
+        let singular_values: Vec<f64> = order.iter().map(|&j| norms[j]).collect();
+        let v_t = want_v.then(|| DMatrix::from_fn(cols, cols, |i, k| v[(k, order[i])]));
+        let u = (factors == Factors::Both).then(|| {
+            DMatrix::from_fn(rows, cols, |r, i| {
+                let j = order[i];
+                if norms[j] > 0.0 {
+                    a[(r, j)] / norms[j]
+                } else {
+                    0.0
+                }
+            })
+        });
         Ok(Self {
             rows,
             cols,
-            singular_values: svd.singular_values.iter().copied().collect(),
-            u: svd.u,
-            v_t: svd.v_t,
-        })
-    }
-
-    /// Matrices acting on `V` (6 columns) without the left factor: reduce to a 6 × 6 matrix
-    /// with the same singular values and right singular vectors (zero-padding below 6 rows, the
-    /// `R` of a QR factorization above), then decompose it on the stack.
-    fn six_columns(m: &DMatrix<f64>, factors: Factors) -> Result<Self, NoConvergence> {
-        let rows = m.nrows();
-        let square: Matrix6<f64> = if rows <= 6 {
-            let mut p = Matrix6::zeros();
-            p.view_mut((0, 0), (rows, 6)).copy_from(m);
-            p
-        } else {
-            let r = m.clone().qr().r();
-            let mut p = Matrix6::zeros();
-            p.view_mut((0, 0), (r.nrows(), 6)).copy_from(&r);
-            p
-        };
-        let want_v = factors == Factors::Right;
-        let svd = SVD::try_new(square, false, want_v, f64::EPSILON, 10_000).ok_or(NoConvergence)?;
-        Ok(Self {
-            rows,
-            cols: 6,
-            singular_values: svd.singular_values.iter().copied().collect(),
-            u: None,
-            v_t: svd.v_t.map(|v| DMatrix::from_fn(6, 6, |i, j| v[(i, j)])),
+            singular_values,
+            u,
+            v_t,
         })
     }
 
@@ -194,6 +227,24 @@ impl Svd {
         Ok(v_t.rows(r, self.cols - r).transpose())
     }
 
+    /// All right singular vectors as rows, in descending order of their singular values.
+    ///
+    /// # Errors
+    /// [`NoConvergence`] if the decomposition was made without its right factor.
+    pub fn right_singular_vectors(&self) -> Result<DMatrix<f64>, NoConvergence> {
+        self.v_t.clone().ok_or(NoConvergence)
+    }
+
+    /// Orthonormal basis of the row space, as rows (`rank × cols`).
+    ///
+    /// # Errors
+    /// [`NoConvergence`] if the decomposition was made without its right factor.
+    pub fn row_space(&self, tolerance: RankTolerance) -> Result<DMatrix<f64>, NoConvergence> {
+        let r = self.rank(tolerance);
+        let v_t = self.v_t.as_ref().ok_or(NoConvergence)?;
+        Ok(v_t.rows(0, r).into_owned())
+    }
+
     /// Minimum-norm least-squares solution of `m x = rhs`: `Σ (uᵢᵀ rhs / σᵢ) vᵢ` over the
     /// singular values above the threshold.
     ///
@@ -218,6 +269,15 @@ impl Svd {
             }
         }
         Ok(x)
+    }
+}
+
+/// Columns `p, q` ← `(c·p − s·q, s·p + c·q)`.
+fn rotate_columns(m: &mut DMatrix<f64>, p: usize, q: usize, c: f64, s: f64) {
+    for r in 0..m.nrows() {
+        let (x, y) = (m[(r, p)], m[(r, q)]);
+        m[(r, p)] = c * x - s * y;
+        m[(r, q)] = s * x + c * y;
     }
 }
 
@@ -360,6 +420,62 @@ pub fn basic_solution(a: &DMatrix<f64>, b: &DVector<f64>) -> DVector<f64> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use proptest::prelude::*;
+
+    /// Random matrices whose later rows repeat or negate earlier ones (rank-deficient, like
+    /// the stacked contact rows of Algorithm 1), of every shape up to 8 × 6.
+    fn rank_deficient() -> impl Strategy<Value = DMatrix<f64>> {
+        (1usize..=8, 1usize..=6).prop_flat_map(|(rows, cols)| {
+            (
+                prop::collection::vec(-1.0f64..1.0, rows * cols),
+                prop::collection::vec(0usize..4, rows),
+            )
+                .prop_map(move |(values, copy)| {
+                    let mut m = DMatrix::from_row_slice(rows, cols, &values);
+                    for i in 1..rows {
+                        // Copy 0: keep; 1: repeat the previous row; 2: negate it; 3: scale it.
+                        let previous = m.row(i - 1).into_owned();
+                        match copy[i] {
+                            1 => m.set_row(i, &previous),
+                            2 => m.set_row(i, &(-previous)),
+                            3 => m.set_row(i, &(previous * 0.3)),
+                            _ => {}
+                        }
+                    }
+                    m
+                })
+        })
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(500))]
+
+        #[test]
+        fn every_decomposition_path_is_consistent(m in rank_deficient()) {
+            let full = Svd::new(&m).expect("finite");
+            let right = Svd::right(&m).expect("finite");
+            let tol = RankTolerance::Absolute(1e-9);
+            let rank = full.rank(tol);
+            prop_assert_eq!(right.rank(tol), rank);
+            prop_assert_eq!(Svd::values(&m).expect("finite").rank(tol), rank);
+            for svd in [&full, &right] {
+                let z = svd.null_space(tol).expect("right factor");
+                prop_assert_eq!(z.ncols(), m.ncols() - rank);
+                prop_assert!((&m * &z).amax() < 1e-9, "M Z = {}", &m * &z);
+                let r = svd.row_space(tol).expect("right factor");
+                prop_assert_eq!(r.nrows(), rank);
+                // Rows of M lie in the row space: M = (M Rᵀ) R.
+                prop_assert!((&m * r.transpose() * &r - &m).amax() < 1e-9);
+            }
+            // A consistent right-hand side is solved exactly, with no null-space component.
+            let x_true = DVector::from_fn(m.ncols(), |i, _| (i as f64 * 0.7).sin());
+            let rhs = &m * &x_true;
+            let x = full.solve(&rhs, tol).expect("both factors");
+            prop_assert!((&m * &x - &rhs).amax() < 1e-9, "shape {:?} sv {:?} residual {:e} m {}", m.shape(), full.singular_values, (&m * &x - &rhs).amax(), m);
+            let z = full.null_space(tol).expect("right factor");
+            prop_assert!((z.transpose() * &x).amax() < 1e-9);
+        }
+    }
 
     #[test]
     fn null_space_of_a_wide_matrix_is_complete() {
@@ -436,6 +552,61 @@ mod tests {
             assert_eq!(z.ncols(), 6 - rank);
             assert!((&m * &z).amax() < 1e-12);
         }
+    }
+
+    /// Regression: nalgebra 0.35 (`SVD::try_new` with a threshold of `f64::EPSILON`)
+    /// decomposed these two almost exactly opposite rows with a reconstruction error of 0.9.
+    #[test]
+    fn nearly_dependent_rows_decompose_correctly() {
+        let m = DMatrix::from_row_slice(
+            2,
+            3,
+            &[
+                -0.7071067811865475,
+                0.7071067811865476,
+                0.09428090415820642,
+                0.7071067811865474,
+                -0.7071067811865477,
+                -0.0942809041582062,
+            ],
+        );
+        let svd = Svd::new(&m).expect("finite");
+        assert_eq!(svd.rank(RankTolerance::Matlab), 1);
+        let rows = svd.row_space(RankTolerance::Matlab).expect("right factor");
+        // The row space is the first row's direction.
+        let first = m.row(0).transpose() / m.row(0).norm();
+        assert!((rows.row(0).transpose().dot(&first).abs() - 1.0).abs() < 1e-12);
+        let z = svd.null_space(RankTolerance::Matlab).expect("right factor");
+        assert!((&m * &z).amax() < 1e-12);
+    }
+
+    /// nalgebra 0.35's `SVD::new` reconstructs this matrix (a repeated row, zero-padded) with
+    /// an error of 1.6e-2 and a wrong second singular value (1.152551 instead of 1.152096).
+    #[test]
+    fn nalgebra_fails_here_jacobi_does_not() {
+        let m = DMatrix::from_row_slice(
+            3,
+            4,
+            &[
+                0.04144022979682918,
+                -0.6840694479576409,
+                0.6748574627818258,
+                0.019620872308742977,
+                0.04144022979682918,
+                -0.6840694479576409,
+                0.6748574627818258,
+                0.019620872308742977,
+                0.5943356784312928,
+                0.4659151184715824,
+                0.3410557869471447,
+                -0.8155331163406214,
+            ],
+        );
+        let svd = Svd::new(&m).expect("finite");
+        assert!((svd.singular_values[1] - 1.1520963955652472).abs() < 1e-12);
+        let (u, v_t) = (svd.u.as_ref().expect("u"), svd.v_t.as_ref().expect("v"));
+        let sigma = DMatrix::from_diagonal(&DVector::from_vec(svd.singular_values.clone()));
+        assert!((u * sigma * v_t - &m).amax() < 1e-14);
     }
 
     #[test]

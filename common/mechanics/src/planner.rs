@@ -6,9 +6,11 @@
 use nalgebra::{DMatrix, DVector, Matrix3, RowVector6, Vector3};
 use thiserror::Error;
 
-use crate::analysis::{AnalysisSettings, ModeSet, analyze_modes};
+use crate::analysis::{AnalysisSettings, ModeSet, analyze_modes_with};
 use crate::cone::{Cone3, ConeError};
-use crate::feasibility::{FeasibilityError, VTest, is_crashing, is_v_feasible_for};
+use crate::feasibility::{
+    FeasibilityError, VTest, is_crashing, is_crashing_into, is_v_feasible_for,
+};
 use crate::hfvc::{Hfvc, HfvcRejection, ModeConstraints, solve_hfvc_for};
 use crate::jacobian::ContactJacobians;
 use crate::mode::Mode;
@@ -215,6 +217,7 @@ fn rows_matrix(rows: &[RowVector6<f64>]) -> DMatrix<f64> {
 
 fn records<'a>(
     modes: &'a ModeSet,
+    jacobians: &ContactJacobians,
     settings: &PlannerSettings,
 ) -> Result<Vec<Record<'a>>, PlanError> {
     let tol = settings.analysis.tolerances.positive_margin;
@@ -226,13 +229,17 @@ fn records<'a>(
         if settings.drop_zero_margin_modes && phi_g <= tol {
             continue;
         }
-        let constraints = ModeConstraints::new(&rows_matrix(&m.rows.equality)).map_err(|e| {
+        // Records come from the scene's own modes, so the length always matches.
+        let Ok(rows) = jacobians.mode_rows(&m.mode) else {
+            continue;
+        };
+        let constraints = ModeConstraints::new(&rows_matrix(&rows.equality)).map_err(|e| {
             PlanError::Feasibility {
                 mode: m.mode.to_string(),
                 source: e.into(),
             }
         })?;
-        let inequality = rows_matrix(&m.rows.inequality);
+        let inequality = rows_matrix(&rows.inequality);
         records.push(Record {
             index,
             mode: &m.mode,
@@ -258,7 +265,11 @@ fn scaled_goal(goal: &VelocityGoal, length: f64) -> (DMatrix<f64>, DVector<f64>)
 /// Everything Algorithm 1 needs about one scene, computed once.
 struct Context<'a> {
     records: Vec<Record<'a>>,
-    all_fixed: Cone3,
+    /// The cones of all environment and of all hand edges, and `C_AF`, their intersection
+    /// (unless it contains a line; then the crash check intersects with both).
+    all_env: Cone3,
+    all_hand: Cone3,
+    all_fixed: Option<Cone3>,
     g_s: DMatrix<f64>,
     b: DVector<f64>,
     scene: &'a Scene,
@@ -279,7 +290,11 @@ impl Context<'_> {
             Err(HfvcRejection::GoalInconsistent) => return Ok(Err(Rejection::GoalInconsistent)),
             Err(e) => return Ok(Err(Rejection::NoHfvc(e))),
         };
-        if is_crashing(&hfvc, &self.all_fixed, tol) {
+        let crashing = match &self.all_fixed {
+            Some(c_af) => is_crashing(&hfvc, c_af, tol),
+            None => is_crashing_into(&hfvc, &self.all_env, &self.all_hand, tol),
+        };
+        if crashing {
             return Ok(Err(Rejection::Crashing));
         }
         let feasible = |n: &Record<'_>| {
@@ -340,10 +355,11 @@ impl Context<'_> {
     }
 }
 
-fn all_fixed_cone(
+/// The cones of all environment edges and of all hand edges (`C_AF` is their intersection).
+fn all_edge_cones(
     jacobians: &ContactJacobians,
     settings: &AnalysisSettings,
-) -> Result<Cone3, ConeError> {
+) -> Result<(Cone3, Cone3), ConeError> {
     let tol = &settings.tolerances;
     let env: Vec<Vector3<f64>> = jacobians
         .env_edges
@@ -355,14 +371,16 @@ fn all_fixed_cone(
         .iter()
         .flat_map(|e| [e.left, e.right])
         .collect();
-    let c_e = Cone3::from_generators(&env, tol)?;
-    let c_h = Cone3::from_generators(&hand, tol)?;
-    c_e.intersection(&c_h, tol)
+    Ok((
+        Cone3::from_generators(&env, tol)?,
+        Cone3::from_generators(&hand, tol)?,
+    ))
 }
 
 /// Runs `stamp` on the chosen records and picks the winner.
 fn run(scene: &Scene, settings: &PlannerSettings, only: Option<&Mode>) -> Result<Plan, PlanError> {
-    let modes = analyze_modes(scene, &settings.analysis);
+    let jacobians = ContactJacobians::new(scene);
+    let modes = analyze_modes_with(&jacobians, scene, &settings.analysis);
     let Some(goal) = &scene.goal else {
         return Ok(Plan {
             modes,
@@ -371,16 +389,16 @@ fn run(scene: &Scene, settings: &PlannerSettings, only: Option<&Mode>) -> Result
             status: PlanStatus::NoGoal,
         });
     };
-    let jacobians = ContactJacobians::new(scene);
     let (g_s, b) = scaled_goal(goal, scene.characteristic_length);
-    let all_fixed = match all_fixed_cone(&jacobians, &settings.analysis) {
-        Ok(c) => c,
-        Err(ConeError::IntersectionNotPointed) => Cone3::zero(),
-        Err(e) => return Err(e.into()),
-    };
-    let records = records(&modes, settings)?;
+    let (all_env, all_hand) = all_edge_cones(&jacobians, &settings.analysis)?;
+    let records = records(&modes, &jacobians, settings)?;
+    let all_fixed = all_env
+        .intersection(&all_hand, &settings.analysis.tolerances)
+        .ok();
     let context = Context {
         records,
+        all_env,
+        all_hand,
         all_fixed,
         g_s,
         b,

@@ -10,8 +10,10 @@ use clarabel::algebra::CscMatrix;
 use clarabel::solver::{
     DefaultSettings, DefaultSettingsBuilder, DefaultSolver, IPSolver, SolverStatus, SupportedConeT,
 };
-use nalgebra::Vector3;
+use nalgebra::{DMatrix, DVector, Vector3};
 use thiserror::Error;
+
+use crate::linalg::{RankTolerance, Svd};
 
 /// The solver did not give a usable answer.
 #[derive(Debug, Clone, PartialEq, Error)]
@@ -108,9 +110,11 @@ pub struct SlackProblem<'a> {
 
 /// Solves a [`SlackProblem`].
 ///
+/// Redundant equality rows are fine (they are reduced to an independent set first, since the
+/// interior-point solver stalls on them); inconsistent ones give [`LpOutcome::Infeasible`].
+///
 /// # Errors
-/// [`LpError`] if the solver fails or the equalities are inconsistent (callers check
-/// consistency first where it is a legitimate outcome).
+/// [`LpError`] if the solver fails.
 pub fn max_common_slack(
     problem: &SlackProblem<'_>,
     variables: usize,
@@ -119,8 +123,10 @@ pub fn max_common_slack(
     let n = variables + 1;
     let mut q = vec![0.0; n];
     q[variables] = -1.0;
-    let a_eq: Vec<Vec<f64>> = problem
-        .equality
+    let Some((reduced, reduced_rhs)) = independent_equalities(problem, variables)? else {
+        return Ok(LpOutcome::Infeasible);
+    };
+    let a_eq: Vec<Vec<f64>> = reduced
         .iter()
         .map(|row| row.iter().copied().chain([0.0]).collect())
         .collect();
@@ -143,10 +149,41 @@ pub fn max_common_slack(
     t_row[variables] = 1.0;
     a_le.push(t_row);
     b_le.push(1.0);
-    match solve_lp(&q, &a_eq, problem.equality_rhs, &a_le, &b_le)? {
+    match solve_lp(&q, &a_eq, &reduced_rhs, &a_le, &b_le)? {
         (LpOutcome::Optimal(value), _) => Ok(LpOutcome::Optimal(-value)),
         (LpOutcome::Infeasible, _) => Ok(LpOutcome::Infeasible),
     }
+}
+
+/// `E x = e` as independent rows `Vᵣᵀ x = Vᵣᵀ x₀` (the row-space basis of its decomposition and
+/// the minimum-norm solution `x₀`), or `None` when the rows are inconsistent (the residual of
+/// `x₀` is larger than the tolerance, relative to the data).
+#[allow(clippy::type_complexity)]
+fn independent_equalities(
+    problem: &SlackProblem<'_>,
+    variables: usize,
+) -> Result<Option<(Vec<Vec<f64>>, Vec<f64>)>, LpError> {
+    if problem.equality.is_empty() {
+        return Ok(Some((Vec::new(), Vec::new())));
+    }
+    let e = DMatrix::from_fn(problem.equality.len(), variables, |i, j| {
+        problem.equality[i][j]
+    });
+    let rhs = DVector::from_column_slice(problem.equality_rhs);
+    let decomposition_failed = |_| LpError::Setup("equality rows do not decompose".into());
+    let svd = Svd::new(&e).map_err(decomposition_failed)?;
+    let tolerance = RankTolerance::Matlab;
+    let x0 = svd.solve(&rhs, tolerance).map_err(decomposition_failed)?;
+    if (&e * &x0 - &rhs).amax() > 1e-9 * (1.0 + rhs.amax()) {
+        return Ok(None);
+    }
+    let basis = svd.row_space(tolerance).map_err(decomposition_failed)?;
+    let rows: Vec<Vec<f64>> = basis
+        .row_iter()
+        .map(|r| r.iter().copied().collect())
+        .collect();
+    let reduced_rhs = (&basis * &x0).iter().copied().collect();
+    Ok(Some((rows, reduced_rhs)))
 }
 
 /// Largest common slack `t` of the strict rows for a twist in the box `|ξ_k| ≤ 1` that
@@ -207,4 +244,36 @@ pub fn pointed_cones_intersect(a: &[Vector3<f64>], b: &[Vector3<f64>]) -> Result
         solve_lp(&q, &a_eq, &b_eq, &a_le, &b_le)?.0,
         LpOutcome::Optimal(_)
     ))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn redundant_equalities_are_reduced_not_fatal() {
+        // x + y = 1 written three times (once scaled), maximize min(x, y): t = 0.5.
+        let equality = vec![vec![1.0, 1.0], vec![1.0, 1.0], vec![2.0, 2.0]];
+        let inequality = vec![vec![1.0, 0.0], vec![0.0, 1.0]];
+        let problem = SlackProblem {
+            equality: &equality,
+            equality_rhs: &[1.0, 1.0, 2.0],
+            inequality: &inequality,
+            offset: &[0.0, 0.0],
+            bound: 10.0,
+        };
+        match max_common_slack(&problem, 2).expect("solves") {
+            LpOutcome::Optimal(t) => assert!((t - 0.5).abs() < 1e-7, "t = {t}"),
+            LpOutcome::Infeasible => panic!("feasible"),
+        }
+        // Contradictory copies: infeasible, not a solver failure.
+        let inconsistent = SlackProblem {
+            equality_rhs: &[1.0, 1.0, 3.0],
+            ..problem
+        };
+        assert_eq!(
+            max_common_slack(&inconsistent, 2).expect("decided"),
+            LpOutcome::Infeasible
+        );
+    }
 }

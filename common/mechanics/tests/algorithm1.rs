@@ -6,7 +6,7 @@ mod common;
 
 use common::{CUBE, assert_close, cube_palm, finger_block};
 use nalgebra::{DMatrix, DVector, Matrix3, Vector3};
-use sg_mechanics::feasibility::is_crashing;
+use sg_mechanics::feasibility::{is_crashing, is_crashing_into};
 use sg_mechanics::hfvc::{Hfvc, solve_hfvc};
 use sg_mechanics::scene::VelocityGoal;
 use sg_mechanics::{
@@ -505,4 +505,53 @@ fn planning_is_deterministic() {
             first
         );
     }
+}
+
+#[test]
+fn crash_check_works_when_the_all_fixed_cone_contains_a_line() {
+    // A block between two walls, pinched by two opposing fingers: both all-edge cones contain
+    // the horizontal line, so C_AF has no extreme rays. Pushing sideways still crashes.
+    let scene = common::scene(
+        vec![
+            common::contact([-0.05, 0.05], [1.0, 0.0], 0.3),
+            common::contact([0.05, 0.05], [-1.0, 0.0], 0.3),
+        ],
+        vec![
+            common::contact([-0.05, 0.0], [1.0, 0.0], 0.8),
+            common::contact([0.05, 0.0], [-1.0, 0.0], 0.8),
+        ],
+        [0.0, 0.05],
+        0.0,
+        0.15,
+    );
+    let tol = Tolerances::default();
+    let jac = ContactJacobians::new(&scene);
+    let cone = |edges: &[sg_mechanics::jacobian::FrictionEdges]| {
+        let g: Vec<Vector3<f64>> = edges.iter().flat_map(|e| [e.left, e.right]).collect();
+        sg_mechanics::Cone3::from_generators(&g, &tol).expect("finite")
+    };
+    let (all_env, all_hand) = (cone(&jac.env_edges), cone(&jac.hand_edges));
+    assert_eq!(
+        all_env.intersection(&all_hand, &tol),
+        Err(sg_mechanics::ConeError::IntersectionNotPointed)
+    );
+    let sideways = Hfvc {
+        n_af: 2,
+        n_av: 1,
+        r_a: Matrix3::new(0.0, 1.0, 0.0, 0.0, 0.0, 1.0, 1.0, 0.0, 0.0),
+        r_a_inv: Matrix3::new(0.0, 1.0, 0.0, 0.0, 0.0, 1.0, 1.0, 0.0, 0.0).transpose(),
+        w_av: vec![0.1],
+    };
+    assert!(is_crashing_into(&sideways, &all_env, &all_hand, &tol));
+    // Lifting (velocity along +y, C_v = (0, −1, 0)) crashes as well: the squeezing walls can
+    // resist it with friction (0, −0.6, 0) per unit squeeze, and the pinching fingers can apply
+    // it, so (0, −1, 0) lies in both cones.
+    let lifting = Hfvc {
+        n_af: 2,
+        n_av: 1,
+        r_a: Matrix3::new(1.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 1.0, 0.0),
+        r_a_inv: Matrix3::new(1.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 1.0, 0.0).transpose(),
+        w_av: vec![0.1],
+    };
+    assert!(is_crashing_into(&lifting, &all_env, &all_hand, &tol));
 }

@@ -162,6 +162,7 @@ proptest! {
 /// meet in one line; rounding left two copies of that line in one plane, and the sliver between
 /// them was reported as the impossible all-separating face.
 #[test]
+#[allow(clippy::approx_constant)] // the exact bits of the failing case, not 1/√2
 fn parallel_normals_give_no_sliver_faces() {
     let contacts = [
         (

@@ -19,7 +19,8 @@ pub const CUBE_ALL_FIXED_CONE: [[f64; 3]; 6] = [
     [0.000000, 0.989650, -0.143499],
 ];
 
-fn contact(p: [f64; 2], n: [f64; 2], mu: f64) -> ContactFile {
+/// A contact as in a scene file.
+pub fn contact(p: [f64; 2], n: [f64; 2], mu: f64) -> ContactFile {
     ContactFile { p, n, mu }
 }
 
