@@ -432,10 +432,10 @@ mod tests {
             )
                 .prop_map(move |(values, copy)| {
                     let mut m = DMatrix::from_row_slice(rows, cols, &values);
-                    for i in 1..rows {
-                        // Copy 0: keep; 1: repeat the previous row; 2: negate it; 3: scale it.
+                    for (i, how) in copy.iter().enumerate().skip(1) {
+                        // 0: keep; 1: repeat the previous row; 2: negate it; 3: scale it.
                         let previous = m.row(i - 1).into_owned();
-                        match copy[i] {
+                        match how {
                             1 => m.set_row(i, &previous),
                             2 => m.set_row(i, &(-previous)),
                             3 => m.set_row(i, &(previous * 0.3)),
@@ -557,6 +557,7 @@ mod tests {
     /// Regression: nalgebra 0.35 (`SVD::try_new` with a threshold of `f64::EPSILON`)
     /// decomposed these two almost exactly opposite rows with a reconstruction error of 0.9.
     #[test]
+    #[allow(clippy::approx_constant)] // the exact bits of the failing case, not 1/√2
     fn nearly_dependent_rows_decompose_correctly() {
         let m = DMatrix::from_row_slice(
             2,
