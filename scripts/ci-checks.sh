@@ -14,6 +14,10 @@ for component in rustfmt clippy; do
   fi
 done
 
+# Property tests draw random cases; CI replays one fixed seed so that its result is
+# reproducible (set PROPTEST_RNG_SEED to something else, or unset it, to explore).
+export PROPTEST_RNG_SEED="${PROPTEST_RNG_SEED:-20200712}"
+
 echo "== cargo fmt --all --check"
 cargo fmt --all --check
 echo "== cargo clippy --workspace --all-targets -- -D warnings"

@@ -35,11 +35,11 @@ pub enum FeasibilityError {
     Numerical(#[from] NoConvergence),
 }
 
-/// Bound on every free coordinate in the V-feasibility LP, a numerical safeguard only (the LP
-/// maximizes `t ≤ 1`, so it is bounded without it). §13.2 suggests 1e3, which near-degenerate
-/// scenes exceed (nearly parallel table normals put a pivot metres away and need scaled
-/// velocities in the thousands), so the box is far beyond any physical command.
-const VELOCITY_BOX: f64 = 1e6;
+/// The box `|V_k| ≤ B` of the V-feasibility LP (§13.2; scaled units, m/s). It is part of the
+/// definition: a competitor that needs the object or hand to move faster than 1 km/s under a
+/// command of a few cm/s is not a motion the controller can meet, and without a bound,
+/// near-degenerate rows (coefficients of 1e-6) make such motions "feasible".
+const VELOCITY_BOX: f64 = 1e3;
 
 /// The velocity cone `C_v = cone(−R_a⁻¹(:, n_af..3))` (eqs. (10)–(11)): the actions produced by
 /// pushing along the velocity-controlled directions. A row whose command is zero has no sign,
@@ -167,46 +167,58 @@ fn lp_test(
     if (&M * &z0 - &w).amax() > tol {
         return Ok(false);
     }
-    if A_free.nrows() == 0 {
-        return Ok(true);
-    }
+    let v0 = U * &z0;
     let c = A_free * &z0;
-    if c.min() >= -tol {
+    let v0_in_box = v0.amax() <= VELOCITY_BOX;
+    if v0_in_box && (A_free.nrows() == 0 || c.min() >= -tol) {
         return Ok(true);
     }
     let Z = svd.null_space(RankTolerance::Absolute(tol))?;
+    let d = Z.ncols();
+    if d == 0 {
+        return Ok(false);
+    }
+    // Every constraint as `a·y + offset ≥ t` on the free coordinates y (V = v₀ + U Z y): the
+    // inequalities N_u V ≥ t, then the box B ∓ V_k ≥ t.
     let A = A_free * &Z;
-    match Z.ncols() {
-        0 => Ok(false),
-        1 => Ok(interval_is_nonempty(&A, &c, tol)),
-        d => {
-            let rows: Vec<Vec<f64>> = A.row_iter().map(|r| r.iter().copied().collect()).collect();
-            let problem = SlackProblem {
-                equality: &[],
-                equality_rhs: &[],
-                inequality: &rows,
-                offset: c.as_slice(),
-                bound: VELOCITY_BOX,
-            };
-            Ok(match max_common_slack(&problem, d)? {
-                LpOutcome::Optimal(t) => t >= -tol,
-                LpOutcome::Infeasible => false,
-            })
+    let UZ = U * &Z;
+    let mut rows: Vec<Vec<f64>> = A.row_iter().map(|r| r.iter().copied().collect()).collect();
+    let mut offsets: Vec<f64> = c.iter().copied().collect();
+    for (i, &v) in v0.iter().enumerate() {
+        for sign in [1.0, -1.0] {
+            rows.push(UZ.row(i).iter().map(|x| -sign * x).collect());
+            offsets.push(VELOCITY_BOX - sign * v);
         }
     }
+    if d == 1 {
+        return Ok(interval_is_nonempty(&rows, &offsets, tol));
+    }
+    let problem = SlackProblem {
+        equality: &[],
+        equality_rhs: &[],
+        inequality: &rows,
+        offset: &offsets,
+        // |y| ≤ ‖V − v₀‖₂ ≤ 2√6·B inside the box: this bound never binds.
+        bound: 6.0 * VELOCITY_BOX,
+    };
+    Ok(match max_common_slack(&problem, d)? {
+        LpOutcome::Optimal(t) => t >= -tol,
+        LpOutcome::Infeasible => false,
+    })
 }
 
-/// Whether some scalar `|y| ≤ VELOCITY_BOX` has `c_i + a_i y ≥ −tol` for every row (A has one
-/// column): the one-dimensional case of the LP, with the same box.
-fn interval_is_nonempty(A: &DMatrix<f64>, c: &DVector<f64>, tol: f64) -> bool {
-    let (mut low, mut high) = (-VELOCITY_BOX, VELOCITY_BOX);
-    for (a, &ci) in A.column(0).iter().zip(c.iter()) {
+/// Whether some scalar y has `a_i y + c_i ≥ −tol` for every row (rows of one entry): the
+/// one-dimensional case of the LP.
+fn interval_is_nonempty(rows: &[Vec<f64>], offsets: &[f64], tol: f64) -> bool {
+    let (mut low, mut high) = (f64::NEG_INFINITY, f64::INFINITY);
+    for (row, &ci) in rows.iter().zip(offsets) {
+        let a = row[0];
         let need = -tol - ci; // a·y ≥ need
-        if *a == 0.0 {
+        if a == 0.0 {
             if need > 0.0 {
                 return false;
             }
-        } else if *a > 0.0 {
+        } else if a > 0.0 {
             low = low.max(need / a);
         } else {
             high = high.min(need / a);

@@ -102,13 +102,20 @@ impl Svd {
         let want_v = factors != Factors::Values;
         let mut v = DMatrix::identity(cols, cols);
         let mut converged = false;
+        // Column-major storage: column j is the slice [j·rows, (j+1)·rows).
+        let column = |j: usize| j * rows..(j + 1) * rows;
         for _ in 0..JACOBI_MAX_SWEEPS {
             let mut rotated = false;
             for p in 0..cols {
                 for q in p + 1..cols {
-                    let alpha = a.column(p).norm_squared();
-                    let beta = a.column(q).norm_squared();
-                    let gamma = a.column(p).dot(&a.column(q));
+                    let data = a.as_slice();
+                    let (cp, cq) = (&data[column(p)], &data[column(q)]);
+                    let (mut alpha, mut beta, mut gamma) = (0.0, 0.0, 0.0);
+                    for (x, y) in cp.iter().zip(cq) {
+                        alpha += x * x;
+                        beta += y * y;
+                        gamma += x * y;
+                    }
                     if alpha <= negligible
                         || beta <= negligible
                         || gamma.abs() <= JACOBI_EPS * (alpha * beta).sqrt()
@@ -120,9 +127,9 @@ impl Svd {
                     let t = zeta.signum() / (zeta.abs() + (1.0 + zeta * zeta).sqrt());
                     let c = 1.0 / (1.0 + t * t).sqrt();
                     let s = c * t;
-                    rotate_columns(&mut a, p, q, c, s);
+                    rotate_columns(a.as_mut_slice(), rows, p, q, c, s);
                     if want_v {
-                        rotate_columns(&mut v, p, q, c, s);
+                        rotate_columns(v.as_mut_slice(), cols, p, q, c, s);
                     }
                 }
             }
@@ -272,12 +279,15 @@ impl Svd {
     }
 }
 
-/// Columns `p, q` ← `(c·p − s·q, s·p + c·q)`.
-fn rotate_columns(m: &mut DMatrix<f64>, p: usize, q: usize, c: f64, s: f64) {
-    for r in 0..m.nrows() {
-        let (x, y) = (m[(r, p)], m[(r, q)]);
-        m[(r, p)] = c * x - s * y;
-        m[(r, q)] = s * x + c * y;
+/// Columns `p < q` of a column-major matrix with `rows` rows ← `(c·p − s·q, s·p + c·q)`.
+fn rotate_columns(data: &mut [f64], rows: usize, p: usize, q: usize, c: f64, s: f64) {
+    let (head, tail) = data.split_at_mut(q * rows);
+    let cp = &mut head[p * rows..(p + 1) * rows];
+    let cq = &mut tail[..rows];
+    for (x, y) in cp.iter_mut().zip(cq.iter_mut()) {
+        let (xp, yq) = (*x, *y);
+        *x = c * xp - s * yq;
+        *y = s * xp + c * yq;
     }
 }
 

@@ -241,10 +241,12 @@ fn rank(m: &DMatrix<f64>, tol: f64) -> usize {
 }
 
 /// Minimum-norm least-squares solution of `a x = rhs`, singular values up to `tol` dropped.
+/// Minimum-norm least squares. (The library's Jacobi SVD, not nalgebra's: nalgebra 0.35's SVD
+/// is wrong on some rank-deficient matrices, which these stacked contact rows always are.)
 fn min_norm(a: &DMatrix<f64>, rhs: &DVector<f64>, tol: f64) -> DVector<f64> {
-    a.clone()
-        .svd(true, true)
-        .solve(rhs, tol)
+    sg_mechanics::linalg::Svd::new(a)
+        .expect("finite")
+        .solve(rhs, sg_mechanics::linalg::RankTolerance::Absolute(tol))
         .expect("both factors were computed")
 }
 
@@ -267,7 +269,7 @@ fn rows_of(m: &DMatrix<f64>) -> Vec<Vec<f64>> {
 }
 
 /// The full V-feasibility LP of §13.2: `max t` s.t. `N V = 0`, `C_v V = w_av`, `N_u V ≥ t`,
-/// `t ≤ 1`, `|V_k| ≤ 10³` (or 10 × the minimum-norm solution, if larger). `None`: the
+/// `t ≤ 1`, `|V_k| ≤ 10³`. `None`: the
 /// equalities are inconsistent (checked first, by the least-squares residual, since the LP
 /// wrapper does not promise to classify them).
 fn full_v_lp(
@@ -281,35 +283,16 @@ fn full_v_lp(
     if (&E * &v0 - &e).norm() > TOL {
         return Ok(None);
     }
-    // The same affine set with independent rows (clarabel stalls on redundant equalities):
-    // E = U Σ Vᵀ, so E V = e ⇔ V_rᵀ V = Σ_r⁻¹ U_rᵀ e.
-    let svd = E.clone().svd(true, true);
-    let (u, v_t) = (
-        svd.u.as_ref().expect("computed"),
-        svd.v_t.as_ref().expect("computed"),
-    );
-    let independent: Vec<usize> = (0..svd.singular_values.len())
-        .filter(|&i| svd.singular_values[i] > 1e-10)
-        .collect();
-    let equality: Vec<Vec<f64>> = independent
-        .iter()
-        .map(|&i| v_t.row(i).iter().copied().collect())
-        .collect();
-    let equality_rhs: Vec<f64> = independent
-        .iter()
-        .map(|&i| u.column(i).dot(&e) / svd.singular_values[i])
-        .collect();
+    let equality = rows_of(&E);
     let inequality = rows_of(N_u);
     let offset = vec![0.0; N_u.nrows()];
     let problem = SlackProblem {
         equality: &equality,
-        equality_rhs: &equality_rhs,
+        equality_rhs: e.as_slice(),
         inequality: &inequality,
         offset: &offset,
-        // §13.2's box, widened when it would cut off the minimum-norm solution: near-parallel
-        // table normals put the pivot of a goal rotation metres away, and the command needs
-        // |V_k| of several thousand.
-        bound: BOX.max(10.0 * v0.amax()),
+        // §13.2's box, part of the definition of V-feasibility.
+        bound: BOX,
     };
     max_common_slack(&problem, 6)
         .map(Some)
