@@ -182,6 +182,15 @@ fn lp_test(
     // inequalities N_u V ≥ t, then the box B ∓ V_k ≥ t.
     let A = A_free * &Z;
     let UZ = U * &Z;
+    if d == 1 {
+        let (a_column, uz_column) = (A.column(0), UZ.column(0));
+        let inequalities = a_column.iter().copied().zip(c.iter().copied());
+        let box_rows = uz_column
+            .iter()
+            .zip(v0.iter())
+            .flat_map(|(&a, &v)| [(-a, VELOCITY_BOX - v), (a, VELOCITY_BOX + v)]);
+        return Ok(interval_is_nonempty(inequalities.chain(box_rows), tol));
+    }
     let mut rows: Vec<Vec<f64>> = A.row_iter().map(|r| r.iter().copied().collect()).collect();
     let mut offsets: Vec<f64> = c.iter().copied().collect();
     for (i, &v) in v0.iter().enumerate() {
@@ -189,9 +198,6 @@ fn lp_test(
             rows.push(UZ.row(i).iter().map(|x| -sign * x).collect());
             offsets.push(VELOCITY_BOX - sign * v);
         }
-    }
-    if d == 1 {
-        return Ok(interval_is_nonempty(&rows, &offsets, tol));
     }
     let problem = SlackProblem {
         equality: &[],
@@ -207,12 +213,11 @@ fn lp_test(
     })
 }
 
-/// Whether some scalar y has `a_i y + c_i ≥ −tol` for every row (rows of one entry): the
+/// Whether some scalar y has `a_i y + c_i ≥ −tol` for every `(a_i, c_i)`: the
 /// one-dimensional case of the LP.
-fn interval_is_nonempty(rows: &[Vec<f64>], offsets: &[f64], tol: f64) -> bool {
+fn interval_is_nonempty(rows: impl Iterator<Item = (f64, f64)>, tol: f64) -> bool {
     let (mut low, mut high) = (f64::NEG_INFINITY, f64::INFINITY);
-    for (row, &ci) in rows.iter().zip(offsets) {
-        let a = row[0];
+    for (a, ci) in rows {
         let need = -tol - ci; // a·y ≥ need
         if a == 0.0 {
             if need > 0.0 {

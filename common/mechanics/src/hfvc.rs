@@ -126,23 +126,71 @@ pub struct ModeConstraints {
 impl ModeConstraints {
     /// Decomposes `N`.
     ///
+    /// Contact rows have a structure that halves the problem: an environment row is
+    /// `[a, 0]` (it constrains the object's twist ξ_O) and a hand row is `[a, −a]` (it
+    /// constrains the relative twist δ = ξ_O − ξ_H). In the coordinates (ξ_O, δ) the null space
+    /// is the product of two 3-D null spaces, mapped back by `ξ_H = ξ_O − δ` and
+    /// orthonormalized. Rows of any other form are decomposed as a whole.
+    ///
     /// # Errors
     /// [`NoConvergence`] on non-finite input.
     pub fn new(N: &DMatrix<f64>) -> Result<Self, NoConvergence> {
-        let (rank, free_motions) = if N.nrows() == 0 {
-            (0, DMatrix::identity(6, 6))
-        } else {
-            let svd = Svd::right(N)?;
-            (
-                svd.rank(RankTolerance::Matlab),
-                svd.null_space(RankTolerance::Matlab)?,
-            )
-        };
+        if N.nrows() == 0 {
+            return Ok(Self {
+                rows: N.clone(),
+                free_motions: DMatrix::identity(6, 6),
+                rank: 0,
+            });
+        }
+        if let Some(constraints) = Self::by_body(N)? {
+            return Ok(constraints);
+        }
+        let svd = Svd::right(N)?;
         Ok(Self {
             rows: N.clone(),
-            free_motions,
-            rank,
+            rank: svd.rank(RankTolerance::Matlab),
+            free_motions: svd.null_space(RankTolerance::Matlab)?,
         })
+    }
+
+    /// The structured decomposition of [`ModeConstraints::new`], or `None` if a row is neither
+    /// `[a, 0]` nor `[a, −a]`.
+    fn by_body(N: &DMatrix<f64>) -> Result<Option<Self>, NoConvergence> {
+        let mut object_rows = Vec::new();
+        let mut relative_rows = Vec::new();
+        for row in N.row_iter() {
+            let (a, h) = (row.columns(0, 3), row.columns(3, 3));
+            let a3 = nalgebra::RowVector3::new(a[0], a[1], a[2]);
+            if h.iter().all(|v| *v == 0.0) {
+                object_rows.push(a3);
+            } else if a.iter().zip(h.iter()).all(|(x, y)| *x == -*y) {
+                relative_rows.push(a3);
+            } else {
+                return Ok(None);
+            }
+        }
+        // MATLAB's tolerance for N, with σ_max(N) bounded by its Frobenius norm.
+        let tol = RankTolerance::Absolute(N.nrows().max(6) as f64 * f64::EPSILON * N.norm());
+        let null3 = |rows: &[nalgebra::RowVector3<f64>]| -> Result<DMatrix<f64>, NoConvergence> {
+            if rows.is_empty() {
+                return Ok(DMatrix::identity(3, 3));
+            }
+            let m = DMatrix::from_fn(rows.len(), 3, |i, j| rows[i][j]);
+            Svd::right(&m)?.null_space(tol)
+        };
+        let (u_object, u_relative) = (null3(&object_rows)?, null3(&relative_rows)?);
+        let (ko, kr) = (u_object.ncols(), u_relative.ncols());
+        // V = [ξ_O; ξ_O − δ] with ξ_O = U_O a, δ = U_δ b.
+        let mut basis = DMatrix::zeros(6, ko + kr);
+        basis.view_mut((0, 0), (3, ko)).copy_from(&u_object);
+        basis.view_mut((3, 0), (3, ko)).copy_from(&u_object);
+        basis.view_mut((3, ko), (3, kr)).copy_from(&(-&u_relative));
+        let free_motions = if ko + kr == 0 { basis } else { basis.qr().q() };
+        Ok(Some(Self {
+            rows: N.clone(),
+            rank: 6 - (ko + kr),
+            free_motions,
+        }))
     }
 }
 
@@ -276,4 +324,39 @@ pub fn solve_hfvc_for(
         r_a_inv,
         w_av,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use proptest::prelude::*;
+
+    proptest! {
+        /// The structured decomposition gives the free motions of the general one: same rank,
+        /// same projector U Uᵀ.
+        #[test]
+        fn body_structure_matches_the_general_decomposition(
+            object in prop::collection::vec(prop::array::uniform3(-1.0f64..1.0), 0..4),
+            relative in prop::collection::vec(prop::array::uniform3(-1.0f64..1.0), 0..4),
+            repeat in any::<bool>(),
+        ) {
+            let mut rows: Vec<[f64; 6]> = object.iter().map(|a| [a[0], a[1], a[2], 0.0, 0.0, 0.0]).collect();
+            rows.extend(relative.iter().map(|a| [a[0], a[1], a[2], -a[0], -a[1], -a[2]]));
+            if repeat && !rows.is_empty() {
+                rows.push(rows[0]); // a dependent row, as contacts on one line produce
+            }
+            prop_assume!(!rows.is_empty());
+            let N = DMatrix::from_fn(rows.len(), 6, |i, j| rows[i][j]);
+            let fast = ModeConstraints::new(&N).expect("finite");
+            let svd = Svd::right(&N).expect("finite");
+            prop_assert_eq!(fast.rank, svd.rank(RankTolerance::Matlab));
+            let general = svd.null_space(RankTolerance::Matlab).expect("right factor");
+            let (p_fast, p_general) = (
+                &fast.free_motions * fast.free_motions.transpose(),
+                &general * general.transpose(),
+            );
+            prop_assert!((p_fast - p_general).amax() < 1e-9);
+            prop_assert!((&N * &fast.free_motions).amax() < 1e-12);
+        }
+    }
 }
