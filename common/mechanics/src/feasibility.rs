@@ -153,6 +153,19 @@ fn lp_test(
     hfvc: &Hfvc,
     tol: f64,
 ) -> Result<bool, FeasibilityError> {
+    if let Some(verdict) = lp_test_one_command(U, A_free, hfvc, tol) {
+        return Ok(verdict);
+    }
+    lp_test_general(U, A_free, hfvc, tol)
+}
+
+/// [`lp_test`] for any number of commands and free motions.
+fn lp_test_general(
+    U: &DMatrix<f64>,
+    A_free: &DMatrix<f64>,
+    hfvc: &Hfvc,
+    tol: f64,
+) -> Result<bool, FeasibilityError> {
     let w = DVector::from_column_slice(&hfvc.w_av);
     let k = U.ncols();
     if k == 0 {
@@ -213,6 +226,55 @@ fn lp_test(
     })
 }
 
+/// [`lp_test`] in closed form and without allocating for its most common case (Algorithm 1
+/// runs it dozens of times per plan): one velocity command (`n_av = 1`) and at most two free
+/// motions. `C_v U z = w` is then one equation `m·z = w`, with minimum-norm solution
+/// `z₀ = m w/‖m‖²` and, for two free motions, the free direction `m⊥/‖m‖`. `None` when the case
+/// does not apply (or `m ≈ 0`, left to the general path).
+fn lp_test_one_command(
+    U: &DMatrix<f64>,
+    A_free: &DMatrix<f64>,
+    hfvc: &Hfvc,
+    tol: f64,
+) -> Option<bool> {
+    let k = U.ncols();
+    if hfvc.n_av != 1 || !(1..=2).contains(&k) {
+        return None;
+    }
+    let c_h = hfvc.r_a.row(hfvc.n_af);
+    let m: [f64; 2] = std::array::from_fn(|j| {
+        if j < k {
+            (0..3).map(|r| c_h[r] * U[(3 + r, j)]).sum()
+        } else {
+            0.0
+        }
+    });
+    let norm2 = m[0] * m[0] + m[1] * m[1];
+    if norm2.sqrt() <= tol {
+        return None;
+    }
+    let w = hfvc.w_av[0];
+    let z0 = [m[0] * w / norm2, m[1] * w / norm2];
+    let at = |i: usize, z: &[f64; 2]| (0..k).map(|j| A_free[(i, j)] * z[j]).sum::<f64>();
+    let motion = |r: usize, z: &[f64; 2]| (0..k).map(|j| U[(r, j)] * z[j]).sum::<f64>();
+    let slack_ok = (0..A_free.nrows()).all(|i| at(i, &z0) >= -tol);
+    let in_box = (0..6).all(|r| motion(r, &z0).abs() <= VELOCITY_BOX);
+    if slack_ok && in_box {
+        return Some(true);
+    }
+    if k == 1 {
+        return Some(false);
+    }
+    let norm = norm2.sqrt();
+    let free = [-m[1] / norm, m[0] / norm];
+    let inequalities = (0..A_free.nrows()).map(|i| (at(i, &free), at(i, &z0)));
+    let box_rows = (0..6).flat_map(|r| {
+        let (a, v) = (motion(r, &free), motion(r, &z0));
+        [(-a, VELOCITY_BOX - v), (a, VELOCITY_BOX + v)]
+    });
+    Some(interval_is_nonempty(inequalities.chain(box_rows), tol))
+}
+
 /// Whether some scalar y has `a_i y + c_i ≥ −tol` for every `(a_i, c_i)`: the
 /// one-dimensional case of the LP.
 fn interval_is_nonempty(rows: impl Iterator<Item = (f64, f64)>, tol: f64) -> bool {
@@ -269,4 +331,40 @@ fn authors_test(
     };
     // 5. Test it.
     Ok(N_u.nrows() == 0 || (N_u * v).min() >= -tol)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use nalgebra::Matrix3;
+    use proptest::prelude::*;
+
+    proptest! {
+        /// The closed-form one-command path decides exactly as the general path.
+        #[test]
+        fn one_command_shortcut_agrees_with_the_general_test(
+            basis in prop::collection::vec(-1.0f64..1.0, 12),
+            k in 1usize..=2,
+            rows in prop::collection::vec(-1.0f64..1.0, 0..8),
+            angle in 0.0f64..6.3,
+            tilt in -1.5f64..1.5,
+            w in 0.0f64..0.2,
+            offset in -0.05f64..0.05,
+        ) {
+            let U = DMatrix::from_column_slice(6, 2, &basis).qr().q().columns(0, k).into_owned();
+            let m = rows.len() / k;
+            // Inequality rows on the free motions, shifted so that both outcomes occur.
+            let A_free = DMatrix::from_fn(m, k, |i, j| rows[i * k + j] + if j == 0 { offset } else { 0.0 });
+            let (c, s) = (angle.cos(), angle.sin());
+            let (ct, st) = (tilt.cos(), tilt.sin());
+            // An orthogonal R_a whose last row is the velocity direction.
+            let r_a = Matrix3::new(c, -s, 0.0, s * ct, c * ct, -st, s * st, c * st, ct);
+            let hfvc = Hfvc { n_af: 2, n_av: 1, r_a, r_a_inv: r_a.transpose(), w_av: vec![w] };
+            let tol = 1e-7;
+            if let Some(fast) = lp_test_one_command(&U, &A_free, &hfvc, tol) {
+                let general = lp_test_general(&U, &A_free, &hfvc, tol).expect("decided");
+                prop_assert_eq!(fast, general);
+            }
+        }
+    }
 }

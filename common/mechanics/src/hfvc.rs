@@ -105,6 +105,12 @@ fn reduced_goal_consistent(GU: &DMatrix<f64>, b: &DVector<f64>) -> Result<bool, 
     if GU.ncols() == 0 {
         return Ok(b.amax() <= CONSISTENCY_TOLERANCE);
     }
+    if GU.nrows() == 1 {
+        // One goal row: the single singular values are ‖r‖ and ‖[r b]‖.
+        let row = GU.norm();
+        let augmented = (row * row + b[0] * b[0]).sqrt();
+        return Ok(augmented <= CONSISTENCY_TOLERANCE || row > CONSISTENCY_TOLERANCE);
+    }
     let mut augmented = GU.clone().insert_column(GU.ncols(), 0.0);
     augmented.set_column(GU.ncols(), b);
     Ok(Svd::values(&augmented)?.rank(tol) <= Svd::values(GU)?.rank(tol))
