@@ -155,12 +155,13 @@ pub struct Solution {
 /// One candidate goal mode and what became of it.
 #[derive(Debug, Clone, PartialEq)]
 pub struct CandidateOutcome {
-    /// Index into [`Plan::modes`]`.modes`.
-    pub mode_index: usize,
+    /// Index into [`Plan::modes`]`.modes`; `None` only for a mode given to [`stamp_mode`] that
+    /// the enumeration does not contain.
+    pub mode_index: Option<usize>,
     /// The mode.
     pub mode: Mode,
-    /// Its Φ_g.
-    pub phi_g: f64,
+    /// Its Φ_g; `None` when the mode has none (not enumerated, or not F-feasible).
+    pub phi_g: Option<f64>,
     /// Solved, or why not.
     pub result: Result<Solution, Rejection>,
 }
@@ -174,6 +175,17 @@ pub enum PlanStatus {
     NoFeasibleMode,
     /// The scene has no goal, so there is nothing to plan.
     NoGoal,
+}
+
+impl PlanStatus {
+    /// The status as printed in reports: `ok`, `no_feasible_mode`, `no_goal`.
+    pub fn name(self) -> &'static str {
+        match self {
+            PlanStatus::Ok => "ok",
+            PlanStatus::NoFeasibleMode => "no_feasible_mode",
+            PlanStatus::NoGoal => "no_goal",
+        }
+    }
 }
 
 /// The result of Algorithm 1 (or of WrenchStamping for one mode).
@@ -410,9 +422,9 @@ fn run(scene: &Scene, settings: &PlannerSettings, only: Option<&Mode>) -> Result
         None => {
             for r in &context.records {
                 outcomes.push(CandidateOutcome {
-                    mode_index: r.index,
+                    mode_index: Some(r.index),
                     mode: r.mode.clone(),
-                    phi_g: r.phi_g,
+                    phi_g: Some(r.phi_g),
                     result: context.stamp(r)?,
                 });
             }
@@ -422,15 +434,15 @@ fn run(scene: &Scene, settings: &PlannerSettings, only: Option<&Mode>) -> Result
             let record = context.records.iter().find(|r| Some(r.index) == index);
             outcomes.push(match (index, record) {
                 (Some(i), Some(r)) => CandidateOutcome {
-                    mode_index: i,
+                    mode_index: Some(i),
                     mode: mode.clone(),
-                    phi_g: r.phi_g,
+                    phi_g: Some(r.phi_g),
                     result: context.stamp(r)?,
                 },
                 (i, _) => CandidateOutcome {
-                    mode_index: i.unwrap_or(usize::MAX),
+                    mode_index: i,
                     mode: mode.clone(),
-                    phi_g: i.and_then(|i| modes.modes[i].phi_g()).unwrap_or(0.0),
+                    phi_g: i.and_then(|i| modes.modes[i].phi_g()),
                     result: Err(Rejection::NotACandidate),
                 },
             });

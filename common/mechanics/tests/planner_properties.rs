@@ -493,7 +493,7 @@ fn check_solution_shape(
         "R_a⁻¹ is not the inverse ({inverse:e}): {}",
         ctx()
     );
-    let analysis = &plan.modes.modes[outcome.mode_index];
+    let analysis = &plan.modes.modes[outcome.mode_index.expect("planned modes are enumerated")];
     prop_assert_eq!(&analysis.mode, &outcome.mode, "mode_index: {}", ctx());
     prop_assert_eq!(
         analysis.phi_g(),
@@ -501,7 +501,12 @@ fn check_solution_shape(
         "phi_g of the analysis: {}",
         ctx()
     );
-    prop_assert_eq!(outcome.phi_g, sol.phi_g, "phi_g of the outcome: {}", ctx());
+    prop_assert_eq!(
+        outcome.phi_g,
+        Some(sol.phi_g),
+        "phi_g of the outcome: {}",
+        ctx()
+    );
     prop_assert_eq!(sol.psi, sol.phi_c.min(sol.phi_g), "psi: {}", ctx());
     prop_assert!(
         sol.phi_c >= 0.0 && (sol.phi_g > 0.0 || !s.paper),
@@ -619,7 +624,8 @@ fn check_force_in_goal_cone(
     sol: &Solution,
 ) -> Result<(), TestCaseError> {
     let ctx = || format!("[{}] mode {} of {}", s.name, outcome.mode, case.shown);
-    let cone = plan.modes.modes[outcome.mode_index].intersection();
+    let cone =
+        plan.modes.modes[outcome.mode_index.expect("planned modes are enumerated")].intersection();
     prop_assert!(
         cone.is_some(),
         "a solved mode has a pointed goal cone: {}",
@@ -688,7 +694,9 @@ fn check_competitors(
         if other.mode_index == outcome.mode_index {
             continue;
         }
-        let listed = sol.competitors.contains(&other.mode_index);
+        let listed = other
+            .mode_index
+            .is_some_and(|i| sol.competitors.contains(&i));
         let (N, N_u) = case.rows(other);
         let verdict = full_v_lp(&N, &N_u, &sol.hfvc);
         let ctx = || {
@@ -718,7 +726,9 @@ fn check_competitors(
     }
     prop_assert!(
         sol.competitors.windows(2).all(|w| w[0] < w[1])
-            && !sol.competitors.contains(&outcome.mode_index),
+            && !outcome
+                .mode_index
+                .is_some_and(|i| sol.competitors.contains(&i)),
         "competitors {:?} not in order or include the goal: [{}] {} of {}",
         sol.competitors,
         s.name,
@@ -825,7 +835,7 @@ fn check_setting(case: &Case<'_>, s: &Setting) -> Result<(), TestCaseError> {
         })
         .map(|(i, _)| i)
         .collect();
-    let candidates: Vec<usize> = plan.outcomes.iter().map(|o| o.mode_index).collect();
+    let candidates: Vec<usize> = plan.outcomes.iter().filter_map(|o| o.mode_index).collect();
     prop_assert_eq!(
         &candidates,
         &expected,

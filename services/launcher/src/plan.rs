@@ -8,8 +8,7 @@ use std::time::Instant;
 use serde::Serialize;
 use sg_mechanics::mode::ModeParseError;
 use sg_mechanics::{
-    CandidateOutcome, Mode, Plan, PlanError, PlanStatus, PlannerSettings, Rejection, Scene,
-    Solution, plan, stamp_mode,
+    CandidateOutcome, Mode, Plan, PlanError, PlannerSettings, Scene, Solution, plan, stamp_mode,
 };
 use thiserror::Error;
 
@@ -52,7 +51,7 @@ pub struct PlanReport {
 pub struct SolutionEntry {
     /// Mode letters, environment contacts first.
     pub mode: String,
-    /// `solved`, or the rejection reason ([`Rejection::reason`]).
+    /// `solved`, or the rejection reason ([`sg_mechanics::Rejection::reason`]).
     pub status: &'static str,
     /// Margins, HFVC and commands.
     #[serde(flatten)]
@@ -169,19 +168,9 @@ fn solved_details(plan: &Plan, s: &Solution) -> SolutionDetails {
     }
 }
 
-fn rejected_details(plan: &Plan, o: &CandidateOutcome, why: Rejection) -> SolutionDetails {
-    // `stamp_mode` reports Φ_g 0 for a mode that has none; print `null` instead.
-    let phi_g = match why {
-        Rejection::NotACandidate => plan
-            .modes
-            .modes
-            .get(o.mode_index)
-            .and_then(|m| m.phi_g())
-            .and_then(num),
-        _ => num(o.phi_g),
-    };
+fn rejected_details(o: &CandidateOutcome) -> SolutionDetails {
     SolutionDetails {
-        phi_g,
+        phi_g: o.phi_g.and_then(num),
         phi_c: None,
         psi: None,
         hfvc: None,
@@ -190,14 +179,6 @@ fn rejected_details(plan: &Plan, o: &CandidateOutcome, why: Rejection) -> Soluti
         twist_basis: None,
         wrench_basis: None,
         competitors: Vec::new(),
-    }
-}
-
-fn status_name(status: PlanStatus) -> &'static str {
-    match status {
-        PlanStatus::Ok => "ok",
-        PlanStatus::NoFeasibleMode => "no_feasible_mode",
-        PlanStatus::NoGoal => "no_goal",
     }
 }
 
@@ -216,7 +197,7 @@ impl PlanReport {
                 Err(why) => SolutionEntry {
                     mode: o.mode.to_string(),
                     status: why.reason(),
-                    details: rejected_details(plan, o, *why),
+                    details: rejected_details(o),
                 },
             })
             .collect();
@@ -239,7 +220,7 @@ impl PlanReport {
                 .collect(),
             solutions,
             selected,
-            status: status_name(plan.status),
+            status: plan.status.name(),
             timing: None,
         }
     }
@@ -512,6 +493,7 @@ pub fn run(path: &Path, request: &PlanRequest) -> Result<String, PlanCommandErro
 #[cfg(test)]
 mod tests {
     use super::*;
+    use sg_mechanics::{PlanStatus, Rejection};
 
     fn scene(name: &str) -> Scene {
         let path = Path::new(env!("CARGO_MANIFEST_DIR"))
