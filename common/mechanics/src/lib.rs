@@ -38,6 +38,7 @@ pub mod jacobian;
 pub mod linalg;
 pub mod margin;
 pub mod mode;
+pub mod params;
 pub mod planner;
 pub mod scene;
 pub mod solver;
@@ -55,9 +56,10 @@ pub use hfvc::Hfvc;
 pub use jacobian::{ContactJacobians, ModeRows};
 pub use margin::{MarginError, PhiG, PhiGVariant, Sigma, phi_g, sigma};
 pub use mode::{ContactMode, Mode};
+pub use params::{Parameter, ParameterError};
 pub use planner::{
     CandidateOutcome, Plan, PlanError, PlanStatus, PlannerSettings, Rejection, Solution, plan,
-    stamp_mode,
+    stamp_mode, stamp_mode_with_hfvc,
 };
 pub use scene::{Contact, Scene, SceneError, SceneFile, VelocityGoal};
 pub use tolerances::Tolerances;

@@ -291,7 +291,6 @@ struct Context<'a> {
 impl Context<'_> {
     /// Procedure WrenchStamping for record `r` (§9.1 C).
     fn stamp(&self, r: &Record<'_>) -> Result<Result<Solution, Rejection>, PlanError> {
-        let tol = &self.settings.analysis.tolerances;
         let hfvc = match solve_hfvc_for(
             &r.constraints,
             &self.g_s,
@@ -302,6 +301,13 @@ impl Context<'_> {
             Err(HfvcRejection::GoalInconsistent) => return Ok(Err(Rejection::GoalInconsistent)),
             Err(e) => return Ok(Err(Rejection::NoHfvc(e))),
         };
+        self.assess(r, hfvc)
+    }
+
+    /// Procedure WrenchStamping after the HFVC (§9.1 C from the crash check on): crashing,
+    /// V-feasibility of the goal and of every other record, the force command and Ψ.
+    fn assess(&self, r: &Record<'_>, hfvc: Hfvc) -> Result<Result<Solution, Rejection>, PlanError> {
+        let tol = &self.settings.analysis.tolerances;
         let crashing = match &self.all_fixed {
             Some(c_af) => is_crashing(&hfvc, c_af, tol),
             None => is_crashing_into(&hfvc, &self.all_env, &self.all_hand, tol),
@@ -390,18 +396,27 @@ fn all_edge_cones(
 }
 
 /// Runs `stamp` on the chosen records and picks the winner.
-fn run(scene: &Scene, settings: &PlannerSettings, only: Option<&Mode>) -> Result<Plan, PlanError> {
+fn run(
+    scene: &Scene,
+    settings: &PlannerSettings,
+    only: Option<&Mode>,
+    given_hfvc: Option<&Hfvc>,
+) -> Result<Plan, PlanError> {
     let jacobians = ContactJacobians::new(scene);
     let modes = analyze_modes_with(&jacobians, scene, &settings.analysis);
-    let Some(goal) = &scene.goal else {
-        return Ok(Plan {
-            modes,
-            outcomes: Vec::new(),
-            selected: None,
-            status: PlanStatus::NoGoal,
-        });
+    let (g_s, b) = match (&scene.goal, given_hfvc) {
+        (Some(goal), _) => scaled_goal(goal, scene.characteristic_length),
+        // A given control needs no goal.
+        (None, Some(_)) => (DMatrix::zeros(0, 6), DVector::zeros(0)),
+        (None, None) => {
+            return Ok(Plan {
+                modes,
+                outcomes: Vec::new(),
+                selected: None,
+                status: PlanStatus::NoGoal,
+            });
+        }
     };
-    let (g_s, b) = scaled_goal(goal, scene.characteristic_length);
     let (all_env, all_hand) = all_edge_cones(&jacobians, &settings.analysis)?;
     let records = records(&modes, &jacobians, settings)?;
     let all_fixed = all_env
@@ -437,7 +452,10 @@ fn run(scene: &Scene, settings: &PlannerSettings, only: Option<&Mode>) -> Result
                     mode_index: Some(i),
                     mode: mode.clone(),
                     phi_g: Some(r.phi_g),
-                    result: context.stamp(r)?,
+                    result: match given_hfvc {
+                        Some(h) => context.assess(r, h.clone())?,
+                        None => context.stamp(r)?,
+                    },
                 },
                 (i, _) => CandidateOutcome {
                     mode_index: i,
@@ -475,7 +493,7 @@ fn run(scene: &Scene, settings: &PlannerSettings, only: Option<&Mode>) -> Result
 /// # Errors
 /// [`PlanError`] when the numerics fail; infeasibility is an outcome ([`PlanStatus`]).
 pub fn plan(scene: &Scene, settings: &PlannerSettings) -> Result<Plan, PlanError> {
-    run(scene, settings, None)
+    run(scene, settings, None, None)
 }
 
 /// Procedure WrenchStamping for one given goal mode (its competitors are still all records).
@@ -494,5 +512,27 @@ pub fn stamp_mode(
             contacts: scene.contact_count(),
         });
     }
-    run(scene, settings, Some(mode))
+    run(scene, settings, Some(mode), None)
+}
+
+/// WrenchStamping for one mode under a **given** HFVC (for instance the one planned for a
+/// nominal scene, applied to a perturbed one: the sensitivity study the paper describes for
+/// Fig. 9). The goal is not used to build the control, only the scene's contacts.
+///
+/// # Errors
+/// [`PlanError`] when the numerics fail or the mode has the wrong length.
+pub fn stamp_mode_with_hfvc(
+    scene: &Scene,
+    mode: &Mode,
+    hfvc: &Hfvc,
+    settings: &PlannerSettings,
+) -> Result<Plan, PlanError> {
+    if mode.len() != scene.contact_count() {
+        return Err(PlanError::ModeLength {
+            mode: mode.to_string(),
+            len: mode.len(),
+            contacts: scene.contact_count(),
+        });
+    }
+    run(scene, settings, Some(mode), Some(hfvc))
 }
