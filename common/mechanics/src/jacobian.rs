@@ -86,7 +86,7 @@ fn join(object: RowVector3<f64>, hand: RowVector3<f64>) -> RowVector6<f64> {
 }
 
 /// Unit edge directions `(Rot(+θ)·n, Rot(−θ)·n)` with `θ = arctan μ`.
-fn edge_directions(contact: &Contact) -> (Vector2<f64>, Vector2<f64>) {
+pub(crate) fn edge_directions(contact: &Contact) -> (Vector2<f64>, Vector2<f64>) {
     let theta = contact.mu.atan();
     (
         rotate(&contact.normal, theta),

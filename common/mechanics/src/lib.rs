@@ -31,6 +31,7 @@
 
 pub mod analysis;
 pub mod cone;
+mod dual;
 pub mod enumeration;
 pub mod feasibility;
 pub mod hfvc;
@@ -38,6 +39,7 @@ pub mod jacobian;
 pub mod linalg;
 pub mod margin;
 pub mod mode;
+pub mod optimize;
 pub mod params;
 pub mod planner;
 pub mod scene;
