@@ -39,6 +39,18 @@ pub enum Gradient {
     Exact,
 }
 
+/// How the step δ evolves.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum StepPolicy {
+    /// δ stays fixed (the authors' runs). On the non-smooth plateau of a max–min margin this
+    /// zig-zags across the kink.
+    #[default]
+    Fixed,
+    /// A step that lowers Φ_g is taken back and retried from the previous point with half the
+    /// step: the ascent then settles on the kink instead of bouncing around it.
+    Backtracking,
+}
+
 /// Stop early when the best Φ_g has not improved by more than `tolerance` over `window`
 /// iterations.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -60,6 +72,8 @@ pub struct OptimizeSettings {
     pub gradient: Gradient,
     /// Step δ of `X ← X + δ·∇Φ_g` (default 0.002).
     pub step: f64,
+    /// How δ evolves (default fixed).
+    pub step_policy: StepPolicy,
     /// Iteration limit (default 200).
     pub iterations: usize,
     /// Optional early stop.
@@ -77,6 +91,7 @@ impl OptimizeSettings {
             parameters,
             gradient: Gradient::Authors,
             step: 0.002,
+            step_policy: StepPolicy::Fixed,
             iterations: 200,
             plateau: None,
             analysis: AnalysisSettings::default(),
@@ -556,6 +571,9 @@ pub fn optimize(
     let mut best: Option<(usize, f64)> = None;
     // Last iteration whose Φ_g beat every earlier one by more than the plateau tolerance.
     let mut improved: Option<(usize, f64)> = None;
+    let mut step = settings.step;
+    // The previous point, its Φ_g and gradient (for backtracking).
+    let mut previous: Option<(Vec<f64>, f64, Vec<f64>)> = None;
     for i in 0..settings.iterations {
         let params: Vec<f64> = settings
             .parameters
@@ -580,8 +598,21 @@ pub fn optimize(
         if improved.is_none_or(|(_, b)| phi > b + tolerance) {
             improved = Some((i, phi));
         }
-        for (p, (&x, g)) in settings.parameters.iter().zip(params.iter().zip(&gradient)) {
-            p.set(&mut scene, x + settings.step * g)?;
+        // Backtracking: a step that lowered Φ_g is retried from the previous point, halved.
+        let (from, direction) = match &previous {
+            Some((x, phi_before, g))
+                if settings.step_policy == StepPolicy::Backtracking && phi < *phi_before =>
+            {
+                step /= 2.0;
+                (x.clone(), g.clone())
+            }
+            _ => {
+                previous = Some((params.clone(), phi, gradient.clone()));
+                (params.clone(), gradient.clone())
+            }
+        };
+        for (p, (&x, g)) in settings.parameters.iter().zip(from.iter().zip(&direction)) {
+            p.set(&mut scene, x + step * g)?;
         }
         iterations.push(Iteration {
             i,
