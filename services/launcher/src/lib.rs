@@ -4,5 +4,7 @@
 //! Today: `sg modes` and `sg plan`. The process launcher (`sg launch`) joins later.
 
 pub mod modes;
+pub mod named;
+pub mod optimize;
 pub mod plan;
 pub mod scene_file;

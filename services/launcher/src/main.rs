@@ -53,6 +53,41 @@ enum Command {
         #[arg(long, value_name = "N", value_parser = clap::value_parser!(u32).range(1..))]
         repeat: Option<u32>,
     },
+    /// Algorithm 2: gradient ascent of Φ_g over contact positions and friction (JSON trace on
+    /// stdout).
+    Optimize {
+        /// Scene file (JSON).
+        scene: PathBuf,
+        /// The goal mode whose Φ_g is maximized, e.g. `sff`.
+        #[arg(long)]
+        mode: String,
+        /// A parameter to optimize (`hand0.x`, `env1.y`, `hand0.mu`, ...); repeat for several.
+        #[arg(long = "param", required = true)]
+        params: Vec<String>,
+        /// Which gradient: the authors' approximation (reproduces their runs) or the exact one.
+        #[arg(long, value_enum, default_value_t = GradientArg::Authors)]
+        gradient: GradientArg,
+        /// Iteration limit.
+        #[arg(long, default_value_t = 200)]
+        iters: usize,
+        /// Step δ of X ← X + δ·∇Φ_g.
+        #[arg(long, default_value_t = 0.002)]
+        step: f64,
+        /// Take back and halve a step that lowers Φ_g (instead of a fixed step).
+        #[arg(long)]
+        backtracking: bool,
+        /// Stop after N iterations without improvement.
+        #[arg(long, value_name = "N")]
+        plateau: Option<usize>,
+    },
+}
+
+#[derive(Debug, Clone, Copy, ValueEnum)]
+enum GradientArg {
+    /// The authors' approximate gradient (ALGORITHMS.md §10.2).
+    Authors,
+    /// The exact derivative of Φ_g.
+    Exact,
 }
 
 #[derive(Debug, Clone, Copy, ValueEnum)]
@@ -115,6 +150,34 @@ fn run(cli: Cli) -> Result<String, String> {
                 },
             };
             sg_launcher::plan::run(&scene, &request).map_err(|e| e.to_string())
+        }
+        Command::Optimize {
+            scene,
+            mode,
+            params,
+            gradient,
+            iters,
+            step,
+            backtracking,
+            plateau,
+        } => {
+            let request = sg_launcher::optimize::OptimizeRequest {
+                mode,
+                params,
+                gradient: match gradient {
+                    GradientArg::Authors => sg_mechanics::optimize::Gradient::Authors,
+                    GradientArg::Exact => sg_mechanics::optimize::Gradient::Exact,
+                },
+                iterations: iters,
+                step,
+                step_policy: if backtracking {
+                    sg_mechanics::optimize::StepPolicy::Backtracking
+                } else {
+                    sg_mechanics::optimize::StepPolicy::Fixed
+                },
+                plateau,
+            };
+            sg_launcher::optimize::run(&scene, &request).map_err(|e| e.to_string())
         }
     }
 }

@@ -1,0 +1,135 @@
+//! `sg optimize` end to end: the authors' Fig. 8 runs from the shipped finger-block scenes, the
+//! exact gradient, and bad input.
+
+use std::process::Command;
+
+fn sg(args: &[&str]) -> std::process::Output {
+    Command::new(env!("CARGO_BIN_EXE_sg"))
+        .args(args)
+        .current_dir(concat!(env!("CARGO_MANIFEST_DIR"), "/../.."))
+        .output()
+        .expect("sg runs")
+}
+
+fn json(args: &[&str]) -> serde_json::Value {
+    let out = sg(args);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(out.stderr.is_empty());
+    serde_json::from_slice(&out.stdout).expect("JSON on stdout")
+}
+
+fn f(v: &serde_json::Value) -> f64 {
+    v.as_f64().expect("a number")
+}
+
+#[test]
+fn the_llf_run_of_fig_8() {
+    let d = json(&[
+        "optimize",
+        "config/scenes/finger_block_llf.json",
+        "--mode",
+        "llf",
+        "--param",
+        "hand0.x",
+    ]);
+    let it = d["iterations"].as_array().expect("iterations");
+    assert_eq!(it.len(), 200);
+    // Appendix C rows 1 and 200, and the recorded maximum (iteration 108).
+    assert!((f(&it[0]["phi_g"]) - 0.127022574839).abs() < 1e-9);
+    assert!((f(&it[1]["params"]["hand0.x"]) - 0.000165159743).abs() < 1e-9);
+    assert!((f(&it[199]["phi_g"]) - 0.298540935400).abs() < 1e-8);
+    assert!((f(&d["final_params"]["hand0.x"]) - 0.027517409979).abs() < 1e-9);
+    assert!((f(&d["best"]["phi_g"]) - 0.299612512).abs() < 1e-8);
+    assert_eq!(d["best"]["i"], 107);
+    assert_eq!(d["stop"], "iteration_limit");
+    assert_eq!(d["gradient"], "authors");
+}
+
+#[test]
+fn the_sff_run_of_fig_8() {
+    let d = json(&[
+        "optimize",
+        "config/scenes/finger_block_sff.json",
+        "--mode",
+        "sff",
+        "--param",
+        "hand0.x",
+    ]);
+    assert!((f(&d["final_params"]["hand0.x"]) + 0.045958549339).abs() < 1e-9);
+    assert!((f(&d["best"]["phi_g"]) - 0.715704744).abs() < 1e-8);
+    assert_eq!(d["best"]["i"], 79);
+}
+
+#[test]
+fn exact_gradient_with_backtracking_and_a_plateau_stop() {
+    let d = json(&[
+        "optimize",
+        "config/scenes/finger_block_llf.json",
+        "--mode",
+        "llf",
+        "--param",
+        "hand0.x",
+        "--param",
+        "hand0.mu",
+        "--gradient",
+        "exact",
+        "--backtracking",
+        "--plateau",
+        "30",
+    ]);
+    assert_eq!(d["gradient"], "exact");
+    assert_eq!(d["stop"], "plateau");
+    let it = d["iterations"].as_array().expect("iterations");
+    assert!(it.len() < 200);
+    // Both parameters are reported, in the order given (checked on the text: a parsed JSON
+    // object sorts its keys).
+    assert!(it[0]["params"]["hand0.mu"].is_number());
+    let out = sg(&[
+        "optimize",
+        "config/scenes/finger_block_llf.json",
+        "--mode",
+        "llf",
+        "--param",
+        "hand0.x",
+        "--param",
+        "hand0.mu",
+        "--gradient",
+        "exact",
+        "--iters",
+        "1",
+    ]);
+    let text = String::from_utf8_lossy(&out.stdout);
+    let (x, mu) = (
+        text.find("\"hand0.x\"").expect("x"),
+        text.find("\"hand0.mu\"").expect("mu"),
+    );
+    assert!(x < mu, "{text}");
+    assert!(f(&d["best"]["phi_g"]) >= 0.2996);
+}
+
+#[test]
+fn bad_input_is_one_line_and_a_failure() {
+    for (args, needle) in [
+        (vec!["--param", "hand9.x", "--mode", "llf"], "hand9.x"),
+        (vec!["--param", "hand0.q", "--mode", "llf"], "hand0.q"),
+        (
+            vec!["--param", "hand0.mu", "--mode", "llf"],
+            "exact gradient",
+        ),
+        (vec!["--param", "hand0.x", "--mode", "ll"], "--mode"),
+        (vec!["--param", "hand0.x", "--mode", "llx"], "--mode"),
+    ] {
+        let mut all = vec!["optimize", "config/scenes/finger_block_llf.json"];
+        all.extend(args);
+        let out = sg(&all);
+        assert!(!out.status.success(), "{all:?}");
+        assert!(out.stdout.is_empty());
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(err.lines().count(), 1, "{err}");
+        assert!(err.starts_with("error: ") && err.contains(needle), "{err}");
+    }
+}
