@@ -505,14 +505,20 @@ pub fn stamp_mode(
     mode: &Mode,
     settings: &PlannerSettings,
 ) -> Result<Plan, PlanError> {
-    if mode.len() != scene.contact_count() {
-        return Err(PlanError::ModeLength {
+    check_mode_length(scene, mode)?;
+    run(scene, settings, Some(mode), None)
+}
+
+fn check_mode_length(scene: &Scene, mode: &Mode) -> Result<(), PlanError> {
+    if mode.len() == scene.contact_count() {
+        Ok(())
+    } else {
+        Err(PlanError::ModeLength {
             mode: mode.to_string(),
             len: mode.len(),
             contacts: scene.contact_count(),
-        });
+        })
     }
-    run(scene, settings, Some(mode), None)
 }
 
 /// WrenchStamping for one mode under a **given** HFVC (for instance the one planned for a
@@ -527,12 +533,6 @@ pub fn stamp_mode_with_hfvc(
     hfvc: &Hfvc,
     settings: &PlannerSettings,
 ) -> Result<Plan, PlanError> {
-    if mode.len() != scene.contact_count() {
-        return Err(PlanError::ModeLength {
-            mode: mode.to_string(),
-            len: mode.len(),
-            contacts: scene.contact_count(),
-        });
-    }
+    check_mode_length(scene, mode)?;
     run(scene, settings, Some(mode), Some(hfvc))
 }
