@@ -45,6 +45,7 @@ pub mod planner;
 pub mod scene;
 pub mod solver;
 pub mod stamping;
+pub mod sweep;
 pub mod tolerances;
 
 pub use analysis::{

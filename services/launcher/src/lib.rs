@@ -8,3 +8,4 @@ pub mod named;
 pub mod optimize;
 pub mod plan;
 pub mod scene_file;
+pub mod sweep;

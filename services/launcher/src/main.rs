@@ -79,6 +79,51 @@ enum Command {
         /// Stop after N iterations without improvement.
         #[arg(long, value_name = "N")]
         plateau: Option<usize>,
+        /// Also draw Φ_g and the parameters against iteration (like the paper's Fig. 8).
+        #[arg(long, value_name = "FILE")]
+        svg: Option<PathBuf>,
+    },
+    /// Sweep the contact geometry: the stability of one mode over sampled parameter values,
+    /// the paper's Fig. 9 (JSON on stdout, optional SVG scatter plot).
+    Sweep {
+        /// Scene file (JSON); its own values are the nominal point.
+        scene: PathBuf,
+        /// The mode evaluated, e.g. `llf`.
+        #[arg(long)]
+        mode: String,
+        /// A parameter and its range, `PARAM=LOW:HIGH`; HIGH may name a parameter varied
+        /// earlier (`env1.x=-0.2:env0.x`). Repeat for several.
+        #[arg(long, value_name = "PARAM=LOW:HIGH", required = true)]
+        vary: Vec<String>,
+        /// A parameter that moves with a varied one, `PARAM=LEADER+OFFSET` (or `-OFFSET`).
+        #[arg(long, value_name = "PARAM=LEADER+OFFSET")]
+        tie: Vec<String>,
+        /// Number of uniform random samples.
+        #[arg(long, default_value_t = 1000, value_parser = clap::value_parser!(u64).range(1..))]
+        samples: u64,
+        /// Seed of the SplitMix64 generator.
+        #[arg(long, default_value_t = 0)]
+        seed: u64,
+        /// A grid of N points per parameter, both ends included, instead of random samples.
+        #[arg(long, value_name = "N", conflicts_with_all = ["samples", "seed"],
+              value_parser = clap::value_parser!(u64).range(2..))]
+        grid: Option<u64>,
+        /// Apply the HFVC planned on the nominal scene to every sample and report Ψ (the
+        /// paper's text) instead of Φ_g alone (the authors' Fig. 9).
+        #[arg(long)]
+        hfvc: bool,
+        /// Worker threads (default: the available parallelism).
+        #[arg(long, value_name = "N", value_parser = clap::value_parser!(u64).range(1..))]
+        threads: Option<u64>,
+        /// Also write a scatter plot of the first two varied parameters (SVG).
+        #[arg(long, value_name = "FILE")]
+        svg: Option<PathBuf>,
+        /// The authors' pipeline for `--hfvc` (as for `sg plan`).
+        #[arg(long)]
+        authors_compat: bool,
+        /// Definition of Φ_g.
+        #[arg(long, value_enum, default_value_t = PhiGArg::Authors)]
+        phi_g: PhiGArg,
     },
 }
 
@@ -160,6 +205,7 @@ fn run(cli: Cli) -> Result<String, String> {
             step,
             backtracking,
             plateau,
+            svg,
         } => {
             let request = sg_launcher::optimize::OptimizeRequest {
                 mode,
@@ -176,8 +222,63 @@ fn run(cli: Cli) -> Result<String, String> {
                     sg_mechanics::optimize::StepPolicy::Fixed
                 },
                 plateau,
+                svg,
             };
             sg_launcher::optimize::run(&scene, &request).map_err(|e| e.to_string())
+        }
+        Command::Sweep {
+            scene,
+            mode,
+            vary,
+            tie,
+            samples,
+            seed,
+            grid,
+            hfvc,
+            threads,
+            svg,
+            authors_compat,
+            phi_g,
+        } => {
+            use sg_mechanics::sweep::{Evaluate, Sampling};
+            let mut settings = if authors_compat {
+                PlannerSettings::authors_compat()
+            } else {
+                PlannerSettings::default()
+            };
+            settings.analysis.phi_g = phi_g.into();
+            let size = |n: u64| usize::try_from(n).unwrap_or(usize::MAX);
+            let request = sg_launcher::sweep::SweepRequest {
+                mode,
+                vary,
+                ties: tie,
+                sampling: match grid {
+                    Some(n) => Sampling::Grid { per_axis: size(n) },
+                    None => Sampling::Uniform {
+                        samples: size(samples),
+                        seed,
+                    },
+                },
+                evaluate: if hfvc {
+                    Evaluate::PsiWithNominalHfvc
+                } else {
+                    Evaluate::PhiG
+                },
+                settings,
+                threads: threads.map_or_else(
+                    || std::thread::available_parallelism().map_or(1, usize::from),
+                    size,
+                ),
+                svg,
+            };
+            // A progress bar only for a person watching; never into a pipe or a file.
+            let progress: &(dyn Fn(usize, usize) + Sync) =
+                if std::io::IsTerminal::is_terminal(&std::io::stderr()) {
+                    &sg_launcher::sweep::terminal_progress
+                } else {
+                    &|_, _| {}
+                };
+            sg_launcher::sweep::run(&scene, &request, progress).map_err(|e| e.to_string())
         }
     }
 }

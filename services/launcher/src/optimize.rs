@@ -1,7 +1,7 @@
 //! `sg optimize SCENE.json --mode MODE --param hand0.x`: Algorithm 2 on a scene, with its trace
 //! as JSON and, optionally, a Fig. 8-like picture.
 
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 use serde::Serialize;
 use sg_mechanics::mode::ModeParseError;
@@ -32,6 +32,8 @@ pub struct OptimizeRequest {
     pub step_policy: StepPolicy,
     /// Stop after this many iterations without improvement (tolerance 1e-9), if given.
     pub plateau: Option<usize>,
+    /// Where to write the Fig. 8-like picture, if anywhere.
+    pub svg: Option<PathBuf>,
 }
 
 /// Why `sg optimize` failed.
@@ -59,6 +61,14 @@ pub enum OptimizeCliError {
         len: usize,
         /// Contacts.
         contacts: usize,
+    },
+    /// Writing the picture.
+    #[error("{}: {message}", path.display())]
+    Svg {
+        /// The file.
+        path: PathBuf,
+        /// What went wrong.
+        message: String,
     },
     /// JSON output.
     #[error("json: {0}")]
@@ -191,5 +201,169 @@ pub fn run(scene_path: &Path, request: &OptimizeRequest) -> Result<String, Optim
     };
     let result = optimize(&scene, &settings)?;
     let report = OptimizeReport::new(&scene.name, &mode, request, &params, &result);
+    if let Some(path) = &request.svg {
+        let svg_error = |message: String| OptimizeCliError::Svg {
+            path: path.clone(),
+            message,
+        };
+        let svg = render_svg(&report).map_err(svg_error)?;
+        std::fs::write(path, svg).map_err(|e| svg_error(e.to_string()))?;
+    }
     Ok(serde_json::to_string_pretty(&report)?)
+}
+
+/// `(low, high)` of `values` widened by 5 % (and never empty).
+fn padded_range(values: impl Iterator<Item = f64>) -> (f64, f64) {
+    let (lo, hi) = values.fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| {
+        (lo.min(v), hi.max(v))
+    });
+    if !lo.is_finite() || !hi.is_finite() {
+        return (0.0, 1.0);
+    }
+    let pad = ((hi - lo) * 0.05).max(1e-6);
+    (lo - pad, hi + pad)
+}
+
+/// The Fig. 8-like picture of an optimization: Φ_g against iteration above, the parameters
+/// against iteration below, the best iteration marked.
+///
+/// # Errors
+/// What `plotters` reports (it does not for an in-memory SVG).
+pub fn render_svg(report: &OptimizeReport) -> Result<String, String> {
+    use plotters::prelude::*;
+
+    let n = report.iterations.len().max(1) as f64;
+    let phi: Vec<(f64, f64)> = report
+        .iterations
+        .iter()
+        .map(|it| (it.i as f64, it.phi_g))
+        .collect();
+    let names: Vec<String> = report
+        .final_params
+        .0
+        .iter()
+        .map(|(name, _)| name.clone())
+        .collect();
+    let series: Vec<Vec<(f64, f64)>> = (0..names.len())
+        .map(|k| {
+            report
+                .iterations
+                .iter()
+                .map(|it| (it.i as f64, it.params.0[k].1))
+                .collect()
+        })
+        .collect();
+    let colors = [
+        RGBColor(30, 90, 200),
+        RGBColor(200, 90, 30),
+        RGBColor(40, 150, 70),
+        RGBColor(140, 60, 160),
+    ];
+    let best = (report.best.i as f64, report.best.phi_g);
+    let mut svg = String::new();
+    {
+        let e = |e: DrawingAreaErrorKind<std::io::Error>| e.to_string();
+        let root = SVGBackend::with_string(&mut svg, (820, 720)).into_drawing_area();
+        root.fill(&WHITE).map_err(e)?;
+        let title = format!(
+            "{}, mode {}: Algorithm 2 ({} gradient, step {}), best Φ_g {:.6} at iteration {}",
+            report.scene,
+            report.mode,
+            report.gradient,
+            report.step,
+            report.best.phi_g,
+            report.best.i
+        );
+        let root = root.titled(&title, ("sans-serif", 17)).map_err(e)?;
+        let (top, bottom) = root.split_vertically(340);
+        let (y0, y1) = padded_range(phi.iter().map(|p| p.1));
+        let mut chart = ChartBuilder::on(&top)
+            .margin(20)
+            .x_label_area_size(36)
+            .y_label_area_size(70)
+            .build_cartesian_2d(0.0..n, y0..y1)
+            .map_err(e)?;
+        chart
+            .configure_mesh()
+            .x_desc("iteration")
+            .y_desc("Φ_g")
+            .x_label_formatter(&|v| format!("{v:.0}"))
+            .y_label_formatter(&|v| format!("{v:.3}"))
+            .label_style(("sans-serif", 14))
+            .axis_desc_style(("sans-serif", 15))
+            .draw()
+            .map_err(e)?;
+        chart
+            .draw_series(std::iter::once(PathElement::new(
+                phi.clone(),
+                BLACK.stroke_width(2),
+            )))
+            .map_err(e)?
+            .label("Φ_g (geometric stability margin)")
+            .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], BLACK.stroke_width(2)));
+        chart
+            .draw_series(std::iter::once(Circle::new(best, 5, RED.filled())))
+            .map_err(e)?
+            .label("best")
+            .legend(|(x, y)| Circle::new((x + 9, y), 4, RED.filled()));
+        chart
+            .configure_series_labels()
+            .position(SeriesLabelPosition::LowerRight)
+            .label_font(("sans-serif", 14))
+            .background_style(WHITE.mix(0.9))
+            .border_style(BLACK)
+            .draw()
+            .map_err(e)?;
+
+        let (p0, p1) = padded_range(series.iter().flatten().map(|p| p.1));
+        // The legend goes into the half the curves leave free at the end.
+        let ends_low = series
+            .iter()
+            .filter_map(|s| s.last())
+            .all(|p| p.1 < 0.5 * (p0 + p1));
+        let legend_corner = if ends_low {
+            SeriesLabelPosition::UpperRight
+        } else {
+            SeriesLabelPosition::LowerRight
+        };
+        let mut chart = ChartBuilder::on(&bottom)
+            .margin(20)
+            .x_label_area_size(40)
+            .y_label_area_size(70)
+            .build_cartesian_2d(0.0..n, p0..p1)
+            .map_err(e)?;
+        chart
+            .configure_mesh()
+            .x_desc("iteration")
+            .y_desc("parameter (m, or μ)")
+            .x_label_formatter(&|v| format!("{v:.0}"))
+            .y_label_formatter(&|v| format!("{v:.4}"))
+            .label_style(("sans-serif", 14))
+            .axis_desc_style(("sans-serif", 15))
+            .draw()
+            .map_err(e)?;
+        for (k, (name, points)) in names.iter().zip(&series).enumerate() {
+            let color = colors[k % colors.len()];
+            chart
+                .draw_series(std::iter::once(PathElement::new(
+                    points.clone(),
+                    color.stroke_width(2),
+                )))
+                .map_err(e)?
+                .label(name.clone())
+                .legend(move |(x, y)| {
+                    PathElement::new(vec![(x, y), (x + 18, y)], color.stroke_width(2))
+                });
+        }
+        chart
+            .configure_series_labels()
+            .position(legend_corner)
+            .label_font(("sans-serif", 14))
+            .background_style(WHITE.mix(0.9))
+            .border_style(BLACK)
+            .draw()
+            .map_err(e)?;
+        root.present().map_err(e)?;
+    }
+    Ok(svg)
 }

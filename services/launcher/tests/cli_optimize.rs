@@ -133,3 +133,33 @@ fn bad_input_is_one_line_and_a_failure() {
         assert!(err.starts_with("error: ") && err.contains(needle), "{err}");
     }
 }
+
+#[test]
+fn svg_shows_the_margin_and_the_parameter_against_iteration() {
+    let path = std::env::temp_dir().join(format!("sg-optimize-{}.svg", std::process::id()));
+    let path_text = path.to_string_lossy().into_owned();
+    let out = sg(&[
+        "optimize",
+        "config/scenes/finger_block_sff.json",
+        "--mode",
+        "sff",
+        "--param",
+        "hand0.x",
+        "--svg",
+        &path_text,
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let svg = std::fs::read_to_string(&path).expect("the SVG was written");
+    std::fs::remove_file(&path).expect("removable");
+    assert!(svg.trim_start().starts_with("<svg") || svg.trim_start().starts_with("<?xml"));
+    assert!(svg.trim_end().ends_with("</svg>"));
+    for text in ["Φ_g", "hand0.x", "iteration", "finger_block_sff", "best"] {
+        assert!(svg.contains(text), "missing {text}");
+    }
+    // Two curves of 200 points each (Φ_g and x) are polylines.
+    assert!(svg.matches("<polyline").count() >= 2);
+}
