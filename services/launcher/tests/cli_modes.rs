@@ -3,41 +3,19 @@
 //! one-line error reports for unusable scene files.
 
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
 use std::sync::atomic::{AtomicUsize, Ordering};
 
 use serde_json::Value;
 
-const WORKSPACE: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../..");
+mod common;
+
+use common::{WORKSPACE, clean_stdout, sg};
 
 const PHI_TOLERANCE: f64 = 1e-6;
 
-fn sg(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_sg"))
-        .args(args)
-        .current_dir(WORKSPACE)
-        .env_remove("RUST_BACKTRACE")
-        .env_remove("RUST_LIB_BACKTRACE")
-        .output()
-        .expect("the sg binary runs")
-}
-
-/// Runs `sg modes ARGS`, asserts success and returns the parsed report.
+/// Runs `sg modes ARGS`, asserts a clean success and returns the parsed report.
 fn modes_report(args: &[&str]) -> Value {
-    let mut all = vec!["modes"];
-    all.extend_from_slice(args);
-    let out = sg(&all);
-    assert!(
-        out.status.success(),
-        "sg {all:?} failed: {}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    assert!(
-        out.stderr.is_empty(),
-        "sg {all:?} wrote to stderr: {}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    serde_json::from_slice(&out.stdout).expect("sg modes prints JSON")
+    serde_json::from_str(&clean_stdout("modes", args)).expect("sg modes prints JSON")
 }
 
 fn candidates(report: &Value) -> Vec<String> {

@@ -1,25 +1,13 @@
 //! `sg optimize` end to end: the authors' Fig. 8 runs from the shipped finger-block scenes, the
 //! exact gradient, and bad input.
 
-use std::process::Command;
+mod common;
 
-fn sg(args: &[&str]) -> std::process::Output {
-    Command::new(env!("CARGO_BIN_EXE_sg"))
-        .args(args)
-        .current_dir(concat!(env!("CARGO_MANIFEST_DIR"), "/../.."))
-        .output()
-        .expect("sg runs")
-}
+use common::{clean_stdout, sg};
 
 fn json(args: &[&str]) -> serde_json::Value {
-    let out = sg(args);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    assert!(out.stderr.is_empty());
-    serde_json::from_slice(&out.stdout).expect("JSON on stdout")
+    let (subcommand, rest) = args.split_first().expect("a subcommand");
+    serde_json::from_str(&clean_stdout(subcommand, rest)).expect("JSON on stdout")
 }
 
 fn f(v: &serde_json::Value) -> f64 {

@@ -4,12 +4,13 @@
 //! one-line error reports.
 
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
 use std::sync::atomic::{AtomicUsize, Ordering};
 
 use serde_json::Value;
 
-const WORKSPACE: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../..");
+mod common;
+
+use common::{WORKSPACE, clean_stdout, sg};
 
 /// Tolerance on the paper's 6-decimal numbers.
 const PAPER_TOLERANCE: f64 = 1e-5;
@@ -31,32 +32,9 @@ const REASONS: [&str; 6] = [
     "not_a_candidate",
 ];
 
-fn sg(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_sg"))
-        .args(args)
-        .current_dir(WORKSPACE)
-        .env_remove("RUST_BACKTRACE")
-        .env_remove("RUST_LIB_BACKTRACE")
-        .output()
-        .expect("the sg binary runs")
-}
-
 /// Runs `sg plan ARGS`, asserts a clean success and returns stdout.
 fn plan_stdout(args: &[&str]) -> String {
-    let mut all = vec!["plan"];
-    all.extend_from_slice(args);
-    let out = sg(&all);
-    assert!(
-        out.status.success(),
-        "sg {all:?} failed: {}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    assert!(
-        out.stderr.is_empty(),
-        "sg {all:?} wrote to stderr: {}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    String::from_utf8(out.stdout).expect("stdout is UTF-8")
+    clean_stdout("plan", args)
 }
 
 /// Runs `sg plan ARGS` and returns the parsed report.

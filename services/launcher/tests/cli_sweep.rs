@@ -3,12 +3,13 @@
 //! determinism over seeds and threads, the SVG plot, and the one-line error reports.
 
 use std::path::PathBuf;
-use std::process::{Command, Output};
 use std::sync::atomic::{AtomicUsize, Ordering};
 
 use serde_json::Value;
 
-const WORKSPACE: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../..");
+mod common;
+
+use common::{clean_stdout, sg};
 
 const FIG9: &str = "config/scenes/fig9_step_crawling.json";
 
@@ -23,33 +24,10 @@ const FIG9_ARGS: [&str; 7] = [
     "env1.x=-0.2:env0.x",
 ];
 
-fn sg(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_sg"))
-        .args(args)
-        .current_dir(WORKSPACE)
-        .env_remove("RUST_BACKTRACE")
-        .env_remove("RUST_LIB_BACKTRACE")
-        .output()
-        .expect("the sg binary runs")
-}
-
 /// Runs `sg sweep ARGS`, asserts a clean success (nothing on stderr: no progress bar into a
 /// pipe) and returns stdout.
 fn sweep_stdout(args: &[&str]) -> String {
-    let mut all = vec!["sweep"];
-    all.extend_from_slice(args);
-    let out = sg(&all);
-    assert!(
-        out.status.success(),
-        "sg {all:?} failed: {}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    assert!(
-        out.stderr.is_empty(),
-        "sg {all:?} wrote to stderr: {:?}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    String::from_utf8(out.stdout).expect("stdout is UTF-8")
+    clean_stdout("sweep", args)
 }
 
 fn fig9_args(extra: &[&'static str]) -> Vec<&'static str> {
