@@ -1,7 +1,8 @@
 //! The `sg` command's library half: each subcommand builds a serializable report from library
 //! results, so the reports are unit-tested without spawning the binary.
 //!
-//! Today: `sg modes` and `sg plan`. The process launcher (`sg launch`) joins later.
+//! Today: `sg modes`, `sg plan`, `sg optimize`, `sg sweep` (and `sg plot`), the offline tools
+//! of a researcher; the process launcher (`sg launch`) joins later.
 
 pub mod modes;
 pub mod named;
