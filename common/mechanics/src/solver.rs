@@ -224,6 +224,21 @@ pub fn pointed_cones_intersect(a: &[Vector3<f64>], b: &[Vector3<f64>]) -> Result
     if na == 0 || nb == 0 {
         return Ok(false);
     }
+    // Unit generators span the same cones and keep the interior-point method well scaled
+    // (generators of very different lengths made it stall).
+    let unit = |g: &[Vector3<f64>]| -> Result<Vec<Vector3<f64>>, LpError> {
+        g.iter()
+            .map(|v| {
+                let n = v.norm();
+                if n > 0.0 && n.is_finite() {
+                    Ok(v / n)
+                } else {
+                    Err(LpError::Setup("a generator is zero or not finite".into()))
+                }
+            })
+            .collect()
+    };
+    let (a, b) = (&unit(a)?, &unit(b)?);
     let n = na + nb;
     let q = vec![0.0; n];
     let mut a_eq: Vec<Vec<f64>> = (0..3)

@@ -4,6 +4,8 @@
 //! Today: `sg modes`, `sg plan`, `sg optimize`, `sg sweep` (and `sg plot`), the offline tools
 //! of a researcher; the process launcher (`sg launch`) joins later.
 
+pub mod chart;
+pub mod cone_plot;
 pub mod modes;
 pub mod named;
 pub mod optimize;

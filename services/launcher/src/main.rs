@@ -125,6 +125,19 @@ enum Command {
         #[arg(long, value_enum, default_value_t = PhiGArg::Authors)]
         phi_g: PhiGArg,
     },
+    /// Draw the wrench-space cones of a scene (C_e, C_h, every candidate's C_m, and for a goal
+    /// the selected mode, its competitors, force subspace and action) in a gnomonic chart, as
+    /// in the paper's Figs. 2-3 (SVG file).
+    Plot {
+        /// Scene file (JSON).
+        scene: PathBuf,
+        /// Highlight and stamp this mode (Procedure WrenchStamping) instead of Algorithm 1.
+        #[arg(long)]
+        mode: Option<String>,
+        /// The SVG file to write.
+        #[arg(long, value_name = "FILE")]
+        svg: PathBuf,
+    },
 }
 
 #[derive(Debug, Clone, Copy, ValueEnum)]
@@ -162,6 +175,10 @@ enum FormatArg {
 
 fn run(cli: Cli) -> Result<String, String> {
     match cli.command {
+        Command::Plot { scene, mode, svg } => {
+            let request = sg_launcher::cone_plot::PlotRequest { mode, svg };
+            sg_launcher::cone_plot::run(&scene, &request).map_err(|e| e.to_string())
+        }
         Command::Modes { scene, phi_g } => {
             let scene = load_scene(&scene).map_err(|e| e.to_string())?;
             let settings = AnalysisSettings {

@@ -12,6 +12,7 @@ use sg_mechanics::optimize::{
 use sg_mechanics::{Mode, Parameter, ParameterError};
 use thiserror::Error;
 
+use crate::chart::padded_range;
 use crate::named::Named;
 use crate::scene_file::{SceneFileError, load_scene};
 
@@ -210,18 +211,6 @@ pub fn run(scene_path: &Path, request: &OptimizeRequest) -> Result<String, Optim
         std::fs::write(path, svg).map_err(|e| svg_error(e.to_string()))?;
     }
     Ok(serde_json::to_string_pretty(&report)?)
-}
-
-/// `(low, high)` of `values` widened by 5 % (and never empty).
-fn padded_range(values: impl Iterator<Item = f64>) -> (f64, f64) {
-    let (lo, hi) = values.fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| {
-        (lo.min(v), hi.max(v))
-    });
-    if !lo.is_finite() || !hi.is_finite() {
-        return (0.0, 1.0);
-    }
-    let pad = ((hi - lo) * 0.05).max(1e-6);
-    (lo - pad, hi + pad)
 }
 
 /// The Fig. 8-like picture of an optimization: Φ_g against iteration above, the parameters

@@ -13,6 +13,8 @@ use std::io::Write as _;
 use std::path::{Path, PathBuf};
 
 use plotters::prelude::*;
+
+use crate::chart::padded_range;
 use serde::Serialize;
 use serde::ser::SerializeMap;
 use sg_mechanics::mode::ModeParseError;
@@ -385,18 +387,6 @@ fn axis_label(name: &str) -> String {
     format!("{name} ({unit})")
 }
 
-/// `[min, max]` of `values` with a 5 % margin (a unit interval around a single value).
-fn padded(values: impl Iterator<Item = f64>) -> (f64, f64) {
-    let (lo, hi) = values.fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| {
-        (lo.min(v), hi.max(v))
-    });
-    if !lo.is_finite() || !hi.is_finite() {
-        return (-1.0, 1.0);
-    }
-    let pad = if hi > lo { 0.05 * (hi - lo) } else { 0.5 };
-    (lo - pad, hi + pad)
-}
-
 /// The Fig. 9-like scatter plot of a sweep as SVG: the first two varied parameters (or, with
 /// one, the parameter against the margin), stable samples green, unstable red, the nominal
 /// scene black.
@@ -426,8 +416,8 @@ pub fn render_svg(report: &SweepReport) -> Result<String, String> {
             .map(|(p, _)| *p)
             .chain(std::iter::once(nominal))
     };
-    let (x0, x1) = padded(all().map(|p| p.0));
-    let (y0, y1) = padded(
+    let (x0, x1) = padded_range(all().map(|p| p.0));
+    let (y0, y1) = padded_range(
         all()
             .map(|p| p.1)
             .chain(if two_d { None } else { Some(0.0) }),

@@ -1,0 +1,26 @@
+//! Small helpers shared by the pictures (`sg optimize --svg`, `sg sweep --svg`, `sg plot`).
+
+/// `[min, max]` of `values` with a 5 % margin on each side (a unit interval around a single
+/// value, `[-1, 1]` for no values).
+pub fn padded_range(values: impl Iterator<Item = f64>) -> (f64, f64) {
+    let (lo, hi) = values.fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| {
+        (lo.min(v), hi.max(v))
+    });
+    if !lo.is_finite() || !hi.is_finite() {
+        return (-1.0, 1.0);
+    }
+    let pad = if hi > lo { 0.05 * (hi - lo) } else { 0.5 };
+    (lo - pad, hi + pad)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn pads_and_never_collapses() {
+        assert_eq!(padded_range([0.0, 1.0].into_iter()), (-0.05, 1.05));
+        assert_eq!(padded_range([2.0].into_iter()), (1.5, 2.5));
+        assert_eq!(padded_range(std::iter::empty()), (-1.0, 1.0));
+    }
+}
