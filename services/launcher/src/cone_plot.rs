@@ -15,12 +15,12 @@
 
 use std::path::{Path, PathBuf};
 
+use crate::mode_arg::{ModeArgError, parse_mode};
 use plotters::coord::Shift;
 use plotters::coord::types::RangedCoordf64;
 use plotters::element::DashedPathElement;
 use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
-use sg_mechanics::mode::ModeParseError;
 use sg_mechanics::{
     Cone3, ConeError, ContactJacobians, Mode, PlanError, PlanStatus, PlannerSettings, Scene, plan,
     stamp_mode,
@@ -1580,29 +1580,9 @@ pub enum PlotError {
     /// The scene file could not be used.
     #[error(transparent)]
     Scene(#[from] SceneFileError),
-    /// `--mode` has a letter that is not a mode letter.
-    #[error("{}: {source}", path.display())]
-    ModeLetters {
-        /// The scene file.
-        path: PathBuf,
-        /// What is wrong.
-        source: ModeParseError,
-    },
-    /// `--mode` does not have one letter per contact.
-    #[error(
-        "{}: mode {mode:?} has {len} letters but the scene has {contacts} contacts",
-        path.display()
-    )]
-    ModeLength {
-        /// The scene file.
-        path: PathBuf,
-        /// The mode.
-        mode: String,
-        /// Its number of letters.
-        len: usize,
-        /// Contacts of the scene.
-        contacts: usize,
-    },
+    /// `--mode` does not fit the scene.
+    #[error(transparent)]
+    Mode(#[from] ModeArgError),
     /// The picture could not be made.
     #[error("{}: {source}", path.display())]
     Picture {
@@ -1638,21 +1618,7 @@ pub fn run(path: &Path, request: &PlotRequest) -> Result<String, PlotError> {
     let scene = load_scene(path)?;
     let mode = match &request.mode {
         None => None,
-        Some(text) => {
-            let mode: Mode = text.parse().map_err(|source| PlotError::ModeLetters {
-                path: path.to_owned(),
-                source,
-            })?;
-            if mode.len() != scene.contact_count() {
-                return Err(PlotError::ModeLength {
-                    path: path.to_owned(),
-                    mode: text.clone(),
-                    len: mode.len(),
-                    contacts: scene.contact_count(),
-                });
-            }
-            Some(mode)
-        }
+        Some(text) => Some(parse_mode(path, &scene, text)?),
     };
     let picture = ConePicture::new(&scene, mode.as_ref()).map_err(|source| PlotError::Picture {
         path: path.to_owned(),

@@ -6,6 +6,7 @@
 
 pub mod chart;
 pub mod cone_plot;
+pub mod mode_arg;
 pub mod modes;
 pub mod named;
 pub mod optimize;

@@ -4,7 +4,6 @@
 use std::path::{Path, PathBuf};
 
 use serde::Serialize;
-use sg_mechanics::mode::ModeParseError;
 use sg_mechanics::optimize::{
     Gradient, OptimizeError, OptimizeResult, OptimizeSettings, Plateau, StepPolicy, StopReason,
     optimize,
@@ -13,6 +12,7 @@ use sg_mechanics::{Mode, Parameter, ParameterError};
 use thiserror::Error;
 
 use crate::chart::padded_range;
+use crate::mode_arg::{ModeArgError, parse_mode};
 use crate::named::Named;
 use crate::scene_file::{SceneFileError, load_scene};
 
@@ -44,25 +44,15 @@ pub enum OptimizeCliError {
     /// The scene file.
     #[error(transparent)]
     Scene(#[from] SceneFileError),
-    /// The mode string.
-    #[error("--mode: {0}")]
-    Mode(#[from] ModeParseError),
+    /// `--mode` does not fit the scene.
+    #[error(transparent)]
+    Mode(#[from] ModeArgError),
     /// A parameter name.
     #[error("--param: {0}")]
     Parameter(#[from] ParameterError),
     /// Algorithm 2 itself.
     #[error("{0}")]
     Optimize(#[from] OptimizeError),
-    /// The mode does not fit the scene.
-    #[error("--mode {mode}: {len} letters, but the scene has {contacts} contacts")]
-    ModeLength {
-        /// The mode.
-        mode: String,
-        /// Its length.
-        len: usize,
-        /// Contacts.
-        contacts: usize,
-    },
     /// Writing the picture.
     #[error("{}: {message}", path.display())]
     Svg {
@@ -173,14 +163,7 @@ impl OptimizeReport {
 /// [`OptimizeCliError`] naming the problem.
 pub fn run(scene_path: &Path, request: &OptimizeRequest) -> Result<String, OptimizeCliError> {
     let scene = load_scene(scene_path)?;
-    let mode: Mode = request.mode.parse()?;
-    if mode.len() != scene.contact_count() {
-        return Err(OptimizeCliError::ModeLength {
-            mode: request.mode.clone(),
-            len: mode.len(),
-            contacts: scene.contact_count(),
-        });
-    }
+    let mode = parse_mode(scene_path, &scene, &request.mode)?;
     let params: Vec<Parameter> = request
         .params
         .iter()

@@ -5,8 +5,8 @@ use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
+use crate::mode_arg::{ModeArgError, parse_mode};
 use serde::Serialize;
-use sg_mechanics::mode::ModeParseError;
 use sg_mechanics::{
     CandidateOutcome, Mode, Plan, PlanError, PlannerSettings, Scene, Solution, plan, stamp_mode,
 };
@@ -346,29 +346,9 @@ pub enum PlanCommandError {
     /// The scene file could not be used.
     #[error(transparent)]
     Scene(#[from] SceneFileError),
-    /// `--mode` has a letter that is not a mode letter.
-    #[error("{}: {source}", path.display())]
-    ModeLetters {
-        /// The scene file.
-        path: PathBuf,
-        /// What is wrong.
-        source: ModeParseError,
-    },
-    /// `--mode` does not have one letter per contact.
-    #[error(
-        "{}: mode {mode:?} has {len} letters but the scene has {contacts} contacts",
-        path.display()
-    )]
-    ModeLength {
-        /// The scene file.
-        path: PathBuf,
-        /// The mode.
-        mode: String,
-        /// Its number of letters.
-        len: usize,
-        /// Contacts of the scene.
-        contacts: usize,
-    },
+    /// `--mode` does not fit the scene.
+    #[error(transparent)]
+    Mode(#[from] ModeArgError),
     /// The planner's numerics failed.
     #[error("{}: {source}", path.display())]
     Plan {
@@ -385,25 +365,6 @@ pub enum PlanCommandError {
         /// What failed.
         source: serde_json::Error,
     },
-}
-
-/// Parses `--mode` for `scene`, checking the letters and the length.
-fn parse_mode(path: &Path, scene: &Scene, text: &str) -> Result<Mode, PlanCommandError> {
-    let mode: Mode = text
-        .parse()
-        .map_err(|source| PlanCommandError::ModeLetters {
-            path: path.to_owned(),
-            source,
-        })?;
-    if mode.len() != scene.contact_count() {
-        return Err(PlanCommandError::ModeLength {
-            path: path.to_owned(),
-            mode: text.to_owned(),
-            len: mode.len(),
-            contacts: scene.contact_count(),
-        });
-    }
-    Ok(mode)
 }
 
 /// One planning call: Algorithm 1, or WrenchStamping for `mode`.
@@ -604,7 +565,7 @@ mod tests {
         let scene = scene("cube_palm_p1_pivot_e2.json");
         let path = Path::new("p1.json");
         let err = parse_mode(path, &scene, "sfx").expect_err("x is no letter");
-        assert!(matches!(err, PlanCommandError::ModeLetters { .. }), "{err}");
+        assert!(matches!(err, ModeArgError::Letters { .. }), "{err}");
         let err = parse_mode(path, &scene, "sff").expect_err("three letters");
         assert_eq!(
             err.to_string(),

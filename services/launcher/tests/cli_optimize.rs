@@ -108,8 +108,11 @@ fn bad_input_is_one_line_and_a_failure() {
             vec!["--param", "hand0.mu", "--mode", "llf"],
             "exact gradient",
         ),
-        (vec!["--param", "hand0.x", "--mode", "ll"], "--mode"),
-        (vec!["--param", "hand0.x", "--mode", "llx"], "--mode"),
+        (
+            vec!["--param", "hand0.x", "--mode", "ll"],
+            "mode \"ll\" has 2 letters",
+        ),
+        (vec!["--param", "hand0.x", "--mode", "llx"], "\"llx\""),
     ] {
         let mut all = vec!["optimize", "config/scenes/finger_block_llf.json"];
         all.extend(args);
