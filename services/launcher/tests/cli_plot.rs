@@ -2,10 +2,11 @@
 //! with goal P1 (Algorithm 1 and `--mode`), and the one-line error reports.
 
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
 use std::sync::atomic::{AtomicUsize, Ordering};
 
-const WORKSPACE: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../..");
+mod common;
+
+use common::{clean_stdout, sg};
 
 const CUBE: &str = "config/scenes/cube_palm.json";
 const P1: &str = "config/scenes/cube_palm_p1_pivot_e2.json";
@@ -24,16 +25,6 @@ const HIGHLIGHT_STROKE: &str = r##"stroke="#C8102E" stroke-width="6""##;
 const HIGHLIGHT_FILL: &str = r##"fill="#C8102E""##;
 const COMPETITOR_FILL: &str = r##"fill="#762A83""##;
 
-fn sg(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_sg"))
-        .args(args)
-        .current_dir(WORKSPACE)
-        .env_remove("RUST_BACKTRACE")
-        .env_remove("RUST_LIB_BACKTRACE")
-        .output()
-        .expect("the sg binary runs")
-}
-
 /// A fresh SVG path in the target directory (tests run in parallel).
 fn svg_path(name: &str) -> PathBuf {
     static COUNTER: AtomicUsize = AtomicUsize::new(0);
@@ -46,21 +37,10 @@ fn svg_path(name: &str) -> PathBuf {
 fn plot(scene: &str, args: &[&str], name: &str) -> String {
     let path = svg_path(name);
     let path_text = path.to_str().expect("a UTF-8 path");
-    let mut all = vec!["plot", scene];
+    let mut all = vec![scene];
     all.extend_from_slice(args);
     all.extend_from_slice(&["--svg", path_text]);
-    let out = sg(&all);
-    assert!(
-        out.status.success(),
-        "sg {all:?} failed: {}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    assert!(
-        out.stderr.is_empty(),
-        "sg {all:?} wrote to stderr: {}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let stdout = String::from_utf8(out.stdout).expect("stdout is UTF-8");
+    let stdout = clean_stdout("plot", &all);
     assert!(stdout.starts_with("wrote "), "{stdout}");
     let svg = std::fs::read_to_string(&path).expect("the SVG was written");
     std::fs::remove_file(&path).expect("the SVG is removed");
