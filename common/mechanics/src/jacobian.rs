@@ -5,8 +5,10 @@ use nalgebra::{DMatrix, RowVector3, RowVector6, Vector2, Vector3};
 use sg_geometry::{Matrix3, contact_screw, left_of, rotate};
 use thiserror::Error;
 
+use crate::cone::{Cone3, ConeError};
 use crate::mode::{ContactMode, Mode};
 use crate::scene::{Contact, Scene};
+use crate::tolerances::Tolerances;
 
 /// The two velocity rows of one contact, acting on the scaled `V = [ξ_O; ξ_H]` (§2.2).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -174,6 +176,21 @@ impl ContactJacobians {
     /// `J_h` (2N_h × 3): the negated hand edges, as rows.
     pub fn hand_edge_matrix(&self) -> DMatrix<f64> {
         edge_matrix(&self.hand_edges)
+    }
+
+    /// The cones of all environment edges and of all hand edges, `cone(J_eᵀ)` and `cone(J_hᵀ)`:
+    /// the all-fixed cone `C_AF` of §4.1 is their intersection.
+    ///
+    /// # Errors
+    /// [`ConeError`] only for non-finite edges (impossible for a validated scene).
+    pub fn all_edge_cones(&self, tolerances: &Tolerances) -> Result<(Cone3, Cone3), ConeError> {
+        let all = |edges: &[FrictionEdges]| -> Vec<Vector3<f64>> {
+            edges.iter().flat_map(|e| [e.left, e.right]).collect()
+        };
+        Ok((
+            Cone3::from_generators(&all(&self.env_edges), tolerances)?,
+            Cone3::from_generators(&all(&self.hand_edges), tolerances)?,
+        ))
     }
 
     /// The generators of `C_e` for the environment letters `letters` (one per environment

@@ -373,28 +373,6 @@ impl Context<'_> {
     }
 }
 
-/// The cones of all environment edges and of all hand edges (`C_AF` is their intersection).
-fn all_edge_cones(
-    jacobians: &ContactJacobians,
-    settings: &AnalysisSettings,
-) -> Result<(Cone3, Cone3), ConeError> {
-    let tol = &settings.tolerances;
-    let env: Vec<Vector3<f64>> = jacobians
-        .env_edges
-        .iter()
-        .flat_map(|e| [e.left, e.right])
-        .collect();
-    let hand: Vec<Vector3<f64>> = jacobians
-        .hand_edges
-        .iter()
-        .flat_map(|e| [e.left, e.right])
-        .collect();
-    Ok((
-        Cone3::from_generators(&env, tol)?,
-        Cone3::from_generators(&hand, tol)?,
-    ))
-}
-
 /// Runs `stamp` on the chosen records and picks the winner.
 fn run(
     scene: &Scene,
@@ -417,7 +395,7 @@ fn run(
             });
         }
     };
-    let (all_env, all_hand) = all_edge_cones(&jacobians, &settings.analysis)?;
+    let (all_env, all_hand) = jacobians.all_edge_cones(&settings.analysis.tolerances)?;
     let records = records(&modes, &jacobians, settings)?;
     let all_fixed = all_env
         .intersection(&all_hand, &settings.analysis.tolerances)

@@ -589,19 +589,7 @@ impl ConePicture {
             Some(m) => stamp_mode(scene, m, &settings)?,
             None => plan(scene, &settings)?,
         };
-        let jacobians = ContactJacobians::new(scene);
-        let env_edges: Vec<_> = jacobians
-            .env_edges
-            .iter()
-            .flat_map(|e| [e.left, e.right])
-            .collect();
-        let hand_edges: Vec<_> = jacobians
-            .hand_edges
-            .iter()
-            .flat_map(|e| [e.left, e.right])
-            .collect();
-        let env_all = Cone3::from_generators(&env_edges, tol)?;
-        let hand_all = Cone3::from_generators(&hand_edges, tol)?;
+        let (env_all, hand_all) = ContactJacobians::new(scene).all_edge_cones(tol)?;
 
         if let Some(m) = mode {
             let index = planned.modes.modes.iter().position(|a| &a.mode == m);
