@@ -1,0 +1,101 @@
+//! Payload published by the mode planner: `sg/plan/action`, as fast as planning goes.
+
+use iceoryx2::prelude::ZeroCopySend;
+
+use crate::mode::{self, MAX_MODE_LEN};
+use crate::{MsgError, validate as check};
+
+/// A hybrid force-velocity control action on `sg/plan/action` (paper Algorithm 1 output).
+///
+/// In the frame given by `r_a`, the first `n_af` axes are force-controlled with set-points
+/// `eta_af[..n_af]` and the remaining `n_av` axes velocity-controlled with `w_av[..n_av]`. `r_a`
+/// acts on the planar hand twist `[vx, vy, ω]` in the hand frame (rows `0..n_af` force directions,
+/// rows `n_af..3` velocity directions), in the planner's generalized coordinates: any scaling of
+/// rotation by a characteristic length is shared config of planner and executor, not carried
+/// here. Unused entries of `w_av` / `eta_af` are zero.
+#[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend)]
+#[repr(C)]
+#[type_name("sg.HfvcAction.v1")]
+pub struct HfvcAction {
+    /// Publisher sequence number, +1 per sample.
+    pub seq: u64,
+    /// Time the action was computed, `CLOCK_MONOTONIC` nanoseconds.
+    pub stamp_ns: u64,
+    /// `seq` of the [`crate::ObjectEstimate`] the plan started from.
+    pub based_on_estimate_seq: u64,
+    /// Horizon: the action is valid until `stamp_ns + valid_for_ns`; afterwards the executor
+    /// holds. Nanoseconds, > 0.
+    pub valid_for_ns: u64,
+    /// Stability margin Ψ = min(Φ_c, Φ_g) of the planned mode (dimensionless, ≥ 0: a sine or an
+    /// angle in the scaled wrench space, as `sg plan` reports it).
+    pub psi: f64,
+    /// `R_a`, row-major (`r_a[row][col]`); orthonormal for actions from our planner.
+    pub r_a: [[f64; 3]; 3],
+    /// Velocity set-points of the velocity-controlled axes (`w_av[..n_av]`, each ≥ 0 after the
+    /// planner's sign normalization): m/s for translation, rad/s for rotation, in the
+    /// generalized coordinates described above.
+    pub w_av: [f64; 3],
+    /// Force set-points of the force-controlled axes (`eta_af[..n_af]`): N for force, N·m for
+    /// torque, force applied by the robot on the object.
+    pub eta_af: [f64; 3],
+    /// Task stage the action belongs to.
+    pub stage: u32,
+    /// Contact mode letters of the chosen mode (see [`crate::mode`]); bytes past `mode_len` are
+    /// zero.
+    pub mode: [u8; MAX_MODE_LEN],
+    /// Number of used letters in `mode`, `1..=16`.
+    pub mode_len: u8,
+    /// Number of force-controlled axes.
+    pub n_af: u8,
+    /// Number of velocity-controlled axes, `1..=2`; `n_af + n_av = 3`.
+    pub n_av: u8,
+}
+
+impl HfvcAction {
+    /// The chosen mode as a string.
+    pub fn mode_str(&self) -> &str {
+        mode::as_str(&self.mode, self.mode_len)
+    }
+
+    /// The used velocity set-points, `w_av[..n_av]` (empty if `n_av` is out of range).
+    pub fn w_av_used(&self) -> &[f64] {
+        self.w_av.get(..usize::from(self.n_av)).unwrap_or(&[])
+    }
+
+    /// The used force set-points, `eta_af[..n_af]` (empty if `n_af` is out of range).
+    pub fn eta_af_used(&self) -> &[f64] {
+        self.eta_af.get(..usize::from(self.n_af)).unwrap_or(&[])
+    }
+
+    /// Checks, in order: finite numbers; `n_af + n_av = 3` with `n_av` in `1..=2`; mode;
+    /// `R_a` invertible then orthonormal; `w_av ≥ 0`; unused entries zero; `psi ≥ 0`;
+    /// `valid_for_ns > 0`.
+    pub fn validate(&self) -> Result<(), MsgError> {
+        check::finite("psi", &[self.psi])?;
+        check::finite_matrix("r_a", &self.r_a)?;
+        check::finite("w_av", &self.w_av)?;
+        check::finite("eta_af", &self.eta_af)?;
+        if u16::from(self.n_af) + u16::from(self.n_av) != 3 {
+            return Err(MsgError::AxisCount {
+                n_af: self.n_af,
+                n_av: self.n_av,
+            });
+        }
+        if !(1..=2).contains(&self.n_av) {
+            return Err(MsgError::VelocityAxisCount { n_av: self.n_av });
+        }
+        mode::check("mode", &self.mode, self.mode_len, false)?;
+        check::orthonormal("r_a", &self.r_a)?;
+        let (n_av, n_af) = (usize::from(self.n_av), usize::from(self.n_af));
+        check::non_negative("w_av", &self.w_av[..n_av])?;
+        check::unused_zero("w_av", &self.w_av, n_av)?;
+        check::unused_zero("eta_af", &self.eta_af, n_af)?;
+        check::non_negative("psi", &[self.psi])?;
+        if self.valid_for_ns == 0 {
+            return Err(MsgError::NotPositive {
+                field: "valid_for_ns",
+            });
+        }
+        Ok(())
+    }
+}

@@ -1,0 +1,177 @@
+//! Shared test helpers: a valid sample of every payload, and isolated iceoryx2 nodes.
+
+// Each test binary uses a different subset of these helpers.
+#![allow(dead_code)]
+
+use std::sync::atomic::{AtomicU32, Ordering};
+
+use iceoryx2::prelude::*;
+use sg_msgs::{
+    ArmCommand, ArmState, CommandKind, DriverStatus, ExecutorState, ExecutorStatus, FtSample,
+    FtStatus, HfvcAction, ObjectEstimate, mode,
+};
+
+pub fn arm_state() -> ArmState {
+    ArmState {
+        seq: 7,
+        stamp_ns: 1_000_000,
+        position_m_in_base: [0.4, -0.1, 0.3],
+        orientation_wxyz_in_base: [0.0, 1.0, 0.0, 0.0],
+        linear_velocity_m_s_in_base: [0.01, 0.0, -0.02],
+        angular_velocity_rad_s_in_base: [0.0, 0.0, 0.1],
+        status: DriverStatus::Running.as_u8(),
+    }
+}
+
+pub fn ft_sample() -> FtSample {
+    FtSample {
+        seq: 8,
+        stamp_ns: 1_000_500,
+        device_seq: 123_456,
+        force_n_in_tool: [1.0, -2.0, 5.0],
+        torque_n_m_in_tool: [0.01, 0.02, -0.03],
+        status: FtStatus::Ok.as_u8(),
+    }
+}
+
+pub fn arm_command() -> ArmCommand {
+    ArmCommand {
+        seq: 9,
+        stamp_ns: 1_001_000,
+        answers_state_seq: 7,
+        target_position_m_in_base: [0.4, -0.1, 0.3],
+        target_orientation_wxyz_in_base: [0.5, 0.5, 0.5, 0.5],
+        kind: CommandKind::Servo.as_u8(),
+    }
+}
+
+pub fn object_estimate() -> ObjectEstimate {
+    let (letters, len) = mode::encode("mode", "ffsl").expect("valid mode");
+    ObjectEstimate {
+        seq: 10,
+        stamp_ns: 1_002_000,
+        object_pose_in_plane: [0.1, 0.05, 0.3],
+        hand_pose_in_plane: [0.12, 0.1, 0.0],
+        stage: 2,
+        mode: letters,
+        mode_len: len,
+    }
+}
+
+/// A valid action: 1 force axis, 2 velocity axes, `R_a` a rotation about the normal.
+pub fn hfvc_action() -> HfvcAction {
+    let (letters, len) = mode::encode("mode", "ffsl").expect("valid mode");
+    let (s, c) = 0.3_f64.sin_cos();
+    HfvcAction {
+        seq: 11,
+        stamp_ns: 1_003_000,
+        based_on_estimate_seq: 10,
+        valid_for_ns: 50_000_000,
+        psi: 0.108_185,
+        r_a: [[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]],
+        w_av: [0.01, 0.2, 0.0],
+        eta_af: [-3.5, 0.0, 0.0],
+        stage: 2,
+        mode: letters,
+        mode_len: len,
+        n_af: 1,
+        n_av: 2,
+    }
+}
+
+pub fn executor_status() -> ExecutorStatus {
+    ExecutorStatus {
+        seq: 12,
+        stamp_ns: 1_004_000,
+        tick_count: 5_000,
+        overrun_count: 1,
+        period_p50_ns: 2_000_000,
+        period_p99_ns: 2_050_000,
+        period_max_ns: 2_400_000,
+        latency_p50_ns: 40_000,
+        latency_p99_ns: 90_000,
+        latency_max_ns: 300_000,
+        fault_code: 0,
+        state: ExecutorState::Running.as_u8(),
+    }
+}
+
+/// An iceoryx2 config with its own `global.prefix`, and removal of the files that prefix leaves
+/// in `/dev/shm` and in iceoryx2's root path when dropped (RUNTIME.md §0 item 6).
+pub struct Isolated {
+    pub config: Config,
+    prefix: String,
+    root: std::path::PathBuf,
+}
+
+impl Isolated {
+    pub fn new() -> Self {
+        static COUNTER: AtomicU32 = AtomicU32::new(0);
+        let prefix = format!(
+            "sgmsgs_{}_{}_",
+            std::process::id(),
+            COUNTER.fetch_add(1, Ordering::Relaxed)
+        );
+        let mut config = Config::default();
+        config.global.prefix = FileName::new(prefix.as_bytes()).expect("valid prefix");
+        let root = std::path::PathBuf::from(config.global.root_path().to_string());
+        Self {
+            config,
+            prefix,
+            root,
+        }
+    }
+
+    pub fn node<S: Service>(&self) -> Node<S> {
+        NodeBuilder::new()
+            .config(&self.config)
+            .signal_handling_mode(SignalHandlingMode::Disabled)
+            .create::<S>()
+            .expect("node")
+    }
+
+    /// Paths under `/dev/shm` and the root path whose names start with the prefix.
+    pub fn leftovers(&self) -> Vec<std::path::PathBuf> {
+        let mut found = Vec::new();
+        let mut stack = vec![std::path::PathBuf::from("/dev/shm"), self.root.clone()];
+        while let Some(dir) = stack.pop() {
+            let Ok(entries) = std::fs::read_dir(&dir) else {
+                continue;
+            };
+            for entry in entries.flatten() {
+                let path = entry.path();
+                if entry
+                    .file_name()
+                    .to_string_lossy()
+                    .starts_with(&self.prefix)
+                {
+                    found.push(path);
+                } else if dir != std::path::Path::new("/dev/shm")
+                    && entry.file_type().is_ok_and(|t| t.is_dir())
+                {
+                    stack.push(path);
+                }
+            }
+        }
+        found
+    }
+}
+
+impl Isolated {
+    /// Removes every leftover of this prefix (call only after its nodes are dropped).
+    pub fn cleanup(&self) {
+        for path in self.leftovers() {
+            if path.is_dir() {
+                let _ = std::fs::remove_dir_all(&path);
+            } else {
+                let _ = std::fs::remove_file(&path);
+            }
+        }
+    }
+}
+
+impl Drop for Isolated {
+    fn drop(&mut self) {
+        self.cleanup();
+    }
+}
