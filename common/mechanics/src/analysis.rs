@@ -102,7 +102,7 @@ pub struct ModeSet {
 }
 
 /// The generators' wrenches.
-fn wrenches(generators: &[Generator]) -> Vec<Vector3<f64>> {
+pub(crate) fn wrenches(generators: &[Generator]) -> Vec<Vector3<f64>> {
     generators.iter().map(|g| g.wrench).collect()
 }
 

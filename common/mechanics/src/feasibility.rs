@@ -8,7 +8,9 @@ use thiserror::Error;
 
 use crate::cone::{Cone3, ConeError};
 use crate::hfvc::{Hfvc, ModeConstraints};
-use crate::linalg::{NoConvergence, RankTolerance, Svd, basic_solution, rref, vstack};
+use crate::linalg::{
+    NoConvergence, RankTolerance, Svd, basic_solution, is_consistent, rref, vstack,
+};
 use crate::solver::{LpError, LpOutcome, SlackProblem, max_common_slack};
 use crate::tolerances::Tolerances;
 
@@ -87,15 +89,6 @@ pub fn is_crashing_into(
 /// one; any other error (an unusable `R_a⁻¹`) counts as crashing too: conservative.
 fn meets_away_from_zero(intersection: Result<Cone3, ConeError>) -> bool {
     !matches!(intersection, Ok(c) if c.is_zero())
-}
-
-/// `rank([A b]) = rank(A)` with the absolute tolerance `TOL` (§7.2 step 3).
-fn consistent(A: &DMatrix<f64>, b: &DVector<f64>, tol: f64) -> Result<bool, NoConvergence> {
-    let augmented = A.clone().insert_column(A.ncols(), 0.0);
-    let mut augmented = augmented;
-    augmented.set_column(A.ncols(), b);
-    let t = RankTolerance::Absolute(tol);
-    Ok(Svd::values(&augmented)?.rank(t) == Svd::values(A)?.rank(t))
 }
 
 /// Whether mode n (equality rows `N_n`, inequality rows `N_u`, both n × 6 scaled) is
@@ -315,7 +308,7 @@ fn authors_test(
         beta[i] = w;
     }
     // 3. Inconsistent equalities.
-    if !consistent(&lambda, &beta, tol)? {
+    if !is_consistent(&lambda, &beta, tol)? {
         return Ok(false);
     }
     // 4. One particular solution.

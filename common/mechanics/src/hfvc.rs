@@ -10,7 +10,7 @@
 use nalgebra::{DMatrix, DVector, Matrix3, RowVector3};
 use thiserror::Error;
 
-use crate::linalg::{NoConvergence, RankTolerance, Svd, null_space, vstack};
+use crate::linalg::{NoConvergence, RankTolerance, Svd, is_consistent, null_space, vstack};
 
 /// Absolute singular-value tolerance of the goal-consistency check (§6.5).
 const CONSISTENCY_TOLERANCE: f64 = 1e-7;
@@ -101,19 +101,7 @@ pub fn goal_is_consistent(
 /// the contacts (`V = U z`) is solvable. Equivalent to the full test of [`goal_is_consistent`]
 /// because `N V = 0 ⇔ V = U z`.
 fn reduced_goal_consistent(GU: &DMatrix<f64>, b: &DVector<f64>) -> Result<bool, NoConvergence> {
-    let tol = RankTolerance::Absolute(CONSISTENCY_TOLERANCE);
-    if GU.ncols() == 0 {
-        return Ok(b.amax() <= CONSISTENCY_TOLERANCE);
-    }
-    if GU.nrows() == 1 {
-        // One goal row: the single singular values are ‖r‖ and ‖[r b]‖.
-        let row = GU.norm();
-        let augmented = (row * row + b[0] * b[0]).sqrt();
-        return Ok(augmented <= CONSISTENCY_TOLERANCE || row > CONSISTENCY_TOLERANCE);
-    }
-    let mut augmented = GU.clone().insert_column(GU.ncols(), 0.0);
-    augmented.set_column(GU.ncols(), b);
-    Ok(Svd::values(&augmented)?.rank(tol) <= Svd::values(GU)?.rank(tol))
+    is_consistent(GU, b, CONSISTENCY_TOLERANCE)
 }
 
 /// The contact constraints of a mode, decomposed once and reused for every goal: the rows

@@ -316,6 +316,32 @@ pub fn null_space(
     Svd::right(m)?.null_space(tolerance)
 }
 
+/// Whether `a x = b` is solvable: `rank([a b]) = rank(a)` with an absolute singular-value
+/// tolerance (adding a column never lowers the rank, so `≤` is the test). A single row is
+/// decided in closed form (its singular values are `‖a‖` and `‖[a b]‖`); Algorithm 1 asks this
+/// for every candidate.
+///
+/// # Errors
+/// [`NoConvergence`] on non-finite input.
+pub fn is_consistent(
+    a: &DMatrix<f64>,
+    b: &DVector<f64>,
+    tolerance: f64,
+) -> Result<bool, NoConvergence> {
+    if a.ncols() == 0 {
+        return Ok(b.amax() <= tolerance);
+    }
+    if a.nrows() == 1 {
+        let row = a.norm();
+        let augmented = (row * row + b[0] * b[0]).sqrt();
+        return Ok(augmented <= tolerance || row > tolerance);
+    }
+    let mut augmented = a.clone().insert_column(a.ncols(), 0.0);
+    augmented.set_column(a.ncols(), b);
+    let t = RankTolerance::Absolute(tolerance);
+    Ok(Svd::values(&augmented)?.rank(t) <= Svd::values(a)?.rank(t))
+}
+
 /// Stacks matrices with the same number of columns vertically.
 pub fn vstack(blocks: &[&DMatrix<f64>]) -> DMatrix<f64> {
     let cols = blocks.first().map_or(0, |b| b.ncols());

@@ -17,7 +17,7 @@ use nalgebra::{Vector2, Vector3};
 use sg_geometry::{contact_screw, cross2};
 use thiserror::Error;
 
-use crate::analysis::AnalysisSettings;
+use crate::analysis::{AnalysisSettings, wrenches};
 use crate::cone::{Cone3, ConeError};
 use crate::dual::{self, D3, Dual};
 use crate::jacobian::{ContactJacobians, Generator, ModeLengthError, edge_directions};
@@ -255,7 +255,6 @@ fn bottleneck(
     let tol = &settings.tolerances;
     let jac = ContactJacobians::new(scene);
     let rows = jac.mode_rows(mode)?;
-    let wrenches = |g: &[Generator]| g.iter().map(|g| g.wrench).collect::<Vec<_>>();
     let env = Cone3::from_generators(&wrenches(&rows.env_generators), tol)?;
     let hand = Cone3::from_generators(&wrenches(&rows.hand_generators), tol)?;
     let inter = env.intersection(&hand, tol)?;

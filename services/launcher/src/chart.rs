@@ -1,5 +1,8 @@
 //! Small helpers shared by the pictures (`sg optimize --svg`, `sg sweep --svg`, `sg plot`).
 
+use plotters::coord::CoordTranslate;
+use plotters::prelude::*;
+
 /// `[min, max]` of `values` with a 5 % margin on each side (a unit interval around a single
 /// value, `[-1, 1]` for no values).
 pub fn padded_range(values: impl Iterator<Item = f64>) -> (f64, f64) {
@@ -11,6 +14,30 @@ pub fn padded_range(values: impl Iterator<Item = f64>) -> (f64, f64) {
     }
     let pad = if hi > lo { 0.05 * (hi - lo) } else { 0.5 };
     (lo - pad, hi + pad)
+}
+
+/// The boxed legend of a chart's labelled series (white, half-transparent, black border), in
+/// `corner`, with labels of `font_size` px.
+///
+/// # Errors
+/// What the drawing backend reports.
+pub fn draw_legend<'a, DB, CT>(
+    chart: &mut ChartContext<'a, DB, CT>,
+    corner: SeriesLabelPosition,
+    font_size: u32,
+) -> Result<(), String>
+where
+    DB: DrawingBackend + 'a,
+    CT: CoordTranslate,
+{
+    chart
+        .configure_series_labels()
+        .position(corner)
+        .label_font(("sans-serif", font_size))
+        .background_style(WHITE.mix(0.9))
+        .border_style(BLACK)
+        .draw()
+        .map_err(|e| e.to_string())
 }
 
 #[cfg(test)]

@@ -11,7 +11,7 @@ use sg_mechanics::optimize::{
 use sg_mechanics::{Mode, Parameter, ParameterError};
 use thiserror::Error;
 
-use crate::chart::padded_range;
+use crate::chart::{draw_legend, padded_range};
 use crate::mode_arg::{ModeArgError, parse_mode};
 use crate::named::Named;
 use crate::scene_file::{SceneFileError, load_scene};
@@ -278,14 +278,7 @@ pub fn render_svg(report: &OptimizeReport) -> Result<String, String> {
             .map_err(e)?
             .label("best")
             .legend(|(x, y)| Circle::new((x + 9, y), 4, RED.filled()));
-        chart
-            .configure_series_labels()
-            .position(SeriesLabelPosition::LowerRight)
-            .label_font(("sans-serif", 14))
-            .background_style(WHITE.mix(0.9))
-            .border_style(BLACK)
-            .draw()
-            .map_err(e)?;
+        draw_legend(&mut chart, SeriesLabelPosition::LowerRight, 14)?;
 
         let (p0, p1) = padded_range(series.iter().flatten().map(|p| p.1));
         // The legend goes into the half the curves leave free at the end.
@@ -327,14 +320,7 @@ pub fn render_svg(report: &OptimizeReport) -> Result<String, String> {
                     PathElement::new(vec![(x, y), (x + 18, y)], color.stroke_width(2))
                 });
         }
-        chart
-            .configure_series_labels()
-            .position(legend_corner)
-            .label_font(("sans-serif", 14))
-            .background_style(WHITE.mix(0.9))
-            .border_style(BLACK)
-            .draw()
-            .map_err(e)?;
+        draw_legend(&mut chart, legend_corner, 14)?;
         root.present().map_err(e)?;
     }
     Ok(svg)

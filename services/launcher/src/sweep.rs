@@ -14,7 +14,7 @@ use std::path::{Path, PathBuf};
 
 use plotters::prelude::*;
 
-use crate::chart::padded_range;
+use crate::chart::{draw_legend, padded_range};
 use serde::Serialize;
 use serde::ser::SerializeMap;
 use sg_mechanics::mode::ModeParseError;
@@ -495,14 +495,7 @@ pub fn render_svg(report: &SweepReport) -> Result<String, String> {
             .map_err(e)?
             .label("nominal (the scene file)")
             .legend(|(x, y)| Circle::new((x + 8, y), 6, BLACK.filled()));
-        chart
-            .configure_series_labels()
-            .position(SeriesLabelPosition::UpperLeft)
-            .label_font(("sans-serif", 15))
-            .background_style(WHITE.mix(0.9))
-            .border_style(BLACK)
-            .draw()
-            .map_err(e)?;
+        draw_legend(&mut chart, SeriesLabelPosition::UpperLeft, 15)?;
         root.present().map_err(e)?;
     }
     Ok(svg)
