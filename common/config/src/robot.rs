@@ -150,16 +150,18 @@ impl Rates {
 /// ```
 ///
 /// Translation gains apply to the plane's x and y axes, rotation gains to θ. The executor mixes
-/// axes through `R_a` in lever-arm-scaled coordinates `[x, y, L·θ]` and `[f_x, f_y, τ/L]`, where
-/// rotation gains become translation-like gains `I/L², D/L², K/L²` and the integral limit
-/// `limit/L` ([`RotationGains::scaled_by_lever_arm`]).
+/// axes through `R_a` in the action's scaled coordinates `[x, y, L·θ]` and `[f_x, f_y, τ/L]`,
+/// with `L` the characteristic length the action carries (`HfvcAction::characteristic_length_m`,
+/// so planner and executor never disagree on it); there rotation gains become translation-like
+/// gains `I/L², D/L², K/L²` and the integral limit `limit/L`
+/// ([`RotationGains::scaled_by_lever_arm`]).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Executor {
-    /// Lever arm `L` that scales rotation against translation, about the object's radius (m,
-    /// default: 0.05).
-    #[serde(default = "defaults::lever_arm_m")]
-    pub lever_arm_m: f64,
+    /// While holding (no valid action), the force set-points of the last action ramp linearly
+    /// to zero over this time (s, default: 0.2, ≥ 0; 0 drops them at once).
+    #[serde(default = "defaults::hold_force_ramp_s")]
+    pub hold_force_ramp_s: f64,
     /// Gains of force-controlled axes (default: see [`ForceGains`]).
     #[serde(default)]
     pub force: ForceGains,
@@ -168,7 +170,7 @@ pub struct Executor {
 impl Default for Executor {
     fn default() -> Self {
         Self {
-            lever_arm_m: defaults::lever_arm_m(),
+            hold_force_ramp_s: defaults::hold_force_ramp_s(),
             force: ForceGains::default(),
         }
     }
@@ -176,7 +178,7 @@ impl Default for Executor {
 
 impl Executor {
     fn validate(&self) -> Result<(), ConfigError> {
-        check::positive("executor.lever_arm_m", self.lever_arm_m)?;
+        check::non_negative("executor.hold_force_ramp_s", self.hold_force_ramp_s)?;
         self.force
             .translation
             .validate("executor.force.translation")?;
@@ -252,8 +254,8 @@ impl TranslationGains {
 
 /// Admittance gains of the rotational force-controlled axis θ.
 ///
-/// The defaults equal the translation defaults times `L²` (integral limit times `L`) for the
-/// default lever arm `L = 0.05 m`, so that the scaled axis is homogeneous.
+/// The defaults equal the translation defaults times `L²` (integral limit times `L`) for a
+/// lever arm `L = 0.05 m`, so that the scaled axis is homogeneous for that `L`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct RotationGains {
@@ -637,6 +639,11 @@ mod defaults {
     pub(super) fn status_hz() -> f64 {
         20.0
     }
+    pub(super) fn hold_force_ramp_s() -> f64 {
+        0.2
+    }
+    /// The lever arm the rotation defaults are scaled for (m).
+    #[cfg(test)]
     pub(super) fn lever_arm_m() -> f64 {
         0.05
     }

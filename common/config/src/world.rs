@@ -246,6 +246,14 @@ pub struct Hand {
     /// Rotational spring from the commanded to the actual hand pose (N·m/rad, default: 25, > 0).
     #[serde(default = "defaults::hand_stiffness_n_m_per_rad")]
     pub stiffness_n_m_per_rad: f64,
+    /// Fastest the simulated arm's flange moves toward a commanded pose: a command farther than
+    /// `max_speed_m_per_s · time_step_s` is approached over several ticks, like a real arm's
+    /// tool-speed limit, so one jump never shoves the object (m/s, default: 0.25, > 0).
+    #[serde(default = "defaults::hand_max_speed_m_per_s")]
+    pub max_speed_m_per_s: f64,
+    /// The same limit for rotation (rad/s, default: 2.0, > 0).
+    #[serde(default = "defaults::hand_max_angular_speed_rad_per_s")]
+    pub max_angular_speed_rad_per_s: f64,
     /// The hand's geometry in the hand frame (required), a `[hand.shape]` table with
     /// `type = "point_finger"` or `type = "palm"`.
     pub shape: HandShape,
@@ -360,6 +368,11 @@ impl SimWorld {
             .validate("hand.initial_world_from_hand")?;
         check::positive("hand.stiffness_n_per_m", hand.stiffness_n_per_m)?;
         check::positive("hand.stiffness_n_m_per_rad", hand.stiffness_n_m_per_rad)?;
+        check::positive("hand.max_speed_m_per_s", hand.max_speed_m_per_s)?;
+        check::positive(
+            "hand.max_angular_speed_rad_per_s",
+            hand.max_angular_speed_rad_per_s,
+        )?;
         match hand.shape {
             HandShape::PointFinger { radius_m } => {
                 check::non_negative("hand.shape.radius_m", radius_m)?;
@@ -407,6 +420,12 @@ mod defaults {
     }
     pub(super) fn hand_stiffness_n_m_per_rad() -> f64 {
         25.0
+    }
+    pub(super) fn hand_max_speed_m_per_s() -> f64 {
+        0.25
+    }
+    pub(super) fn hand_max_angular_speed_rad_per_s() -> f64 {
+        2.0
     }
 }
 

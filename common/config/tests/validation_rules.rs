@@ -184,8 +184,8 @@ fn executor_gains_must_be_positive_where_required() {
     assert_invalid(s.validate(), "executor.force.translation.inertia_kg");
 
     let mut s = setup();
-    s.executor.lever_arm_m = 0.0;
-    assert_invalid(s.validate(), "executor.lever_arm_m");
+    s.executor.hold_force_ramp_s = -0.1;
+    assert_invalid(s.validate(), "executor.hold_force_ramp_s");
 
     let mut s = setup();
     s.executor.force.rotation.integral_limit_n_m = -0.1;

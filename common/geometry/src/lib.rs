@@ -1,5 +1,6 @@
-//! Planar rigid-body geometry for shared grasping: SE(2) poses, their twist adjoints, and the
-//! planar contact screw.
+//! Planar rigid-body geometry for shared grasping: SE(2) poses, their twist adjoints, the
+//! planar contact screw, and the task plane that embeds the planar task in a 6-DoF arm's base
+//! frame ([`TaskPlane`]).
 //!
 //! Conventions (the paper's, `ALGORITHMS.md` §0.3 and §1.1):
 //! * a planar twist is `[v_x, v_y, ω]` and a planar wrench is `[f_x, f_y, τ]`;
@@ -20,9 +21,12 @@
 //! assert!((row_in_hand[2] - 0.02175).abs() < 1e-12);
 //! ```
 
+mod plane;
 mod pose;
 mod screw;
 
+pub use nalgebra::{Isometry3, UnitQuaternion};
 pub use nalgebra::{Matrix3, RowVector3, Vector2, Vector3};
+pub use plane::{PlaneError, TaskPlane, ToolPose};
 pub use pose::Pose2;
 pub use screw::{contact_screw, cross2, left_of, right_of, rotate};

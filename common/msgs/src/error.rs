@@ -125,11 +125,14 @@ pub enum MsgError {
         field: &'static str,
     },
     /// The fault code disagrees with the state: non-zero exactly when the state is `Fault`.
-    #[error("fault_code {fault_code} does not match state {state}")]
-    FaultCodeMismatch {
+    /// `fault_code` / `hold_reason` must be non-zero exactly in the `Fault` / `Holding` state.
+    #[error("{field} {code} does not match state {state}")]
+    CodeStateMismatch {
+        /// `fault_code` or `hold_reason`.
+        field: &'static str,
         /// The state code.
         state: u8,
-        /// The fault code.
-        fault_code: u16,
+        /// The code in the field.
+        code: u8,
     },
 }

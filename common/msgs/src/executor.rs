@@ -31,6 +31,88 @@ crate::code_enum! {
     }
 }
 
+crate::code_enum! {
+    /// Why the executor latched a fault ([`ExecutorStatus::fault_code`]). 0 is not a code.
+    pub enum FaultCode {
+        /// An `ArmState` failed `validate()` (NaN, bad quaternion, bad status byte).
+        InvalidArmState = 1,
+        /// An `FtSample` failed `validate()`.
+        InvalidFtSample = 2,
+        /// The newest `ArmState` is older than the state-age limit.
+        StaleArmState = 3,
+        /// The newest `FtSample` is older than the state-age limit, or none arrived yet.
+        StaleFtSample = 4,
+        /// The FT sensor reports a status other than `Ok` (saturated, stale, device error).
+        FtSensorStatus = 5,
+        /// The driver reports a protective stop, an emergency stop or its own fault.
+        DriverFault = 6,
+        /// A measured force or torque exceeds its per-axis limit.
+        WrenchLimit = 7,
+        /// The computed command would move more than the per-tick increment limit.
+        IncrementLimit = 8,
+        /// The measured or the target tool position is outside the workspace box.
+        Workspace = 9,
+        /// A sequence number went backwards (a restarted or misbehaving publisher).
+        SequenceRegression = 10,
+    }
+}
+
+crate::code_enum! {
+    /// Why the executor holds ([`ExecutorStatus::hold_reason`]). 0 is not a code.
+    pub enum HoldReason {
+        /// No action has arrived yet.
+        NoAction = 1,
+        /// The newest valid action's horizon `stamp_ns + valid_for_ns` has passed.
+        ActionExpired = 2,
+        /// The newest action failed `validate()`; it was rejected, the previous one is not used.
+        ActionRejected = 3,
+        /// The driver reports `Idle` (not accepting servo commands).
+        DriverIdle = 4,
+        /// Shutdown was requested (Ctrl-C): holding before exit.
+        ShuttingDown = 5,
+    }
+}
+
+crate::code_enum! {
+    /// What an [`ExecutorRequest`] asks for. 0 is not a code.
+    pub enum RequestKind {
+        /// Arm (or re-arm after a fault): start executing actions.
+        Arm = 1,
+        /// Disarm: stop executing actions, hold, go idle.
+        Disarm = 2,
+    }
+}
+
+/// Operator request on `sg/executor/request`: arm or disarm the executor.
+///
+/// A fault is latched until an explicit `Arm` request whose `stamp_ns` is newer than the fault.
+/// The executor ignores requests stamped before it started, so a request kept in the topic's
+/// history never re-arms a restarted executor.
+#[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend)]
+#[repr(C)]
+#[type_name("sg.ExecutorRequest.v1")]
+pub struct ExecutorRequest {
+    /// Publisher sequence number, +1 per sample.
+    pub seq: u64,
+    /// Time of the request, `CLOCK_MONOTONIC` nanoseconds.
+    pub stamp_ns: u64,
+    /// A [`RequestKind`] code, read it with [`ExecutorRequest::kind`].
+    pub kind: u8,
+}
+
+impl ExecutorRequest {
+    /// The request kind, or `InvalidCode` if the byte is not a [`RequestKind`].
+    pub fn kind(&self) -> Result<RequestKind, MsgError> {
+        check::code("kind", self.kind)
+    }
+
+    /// Checks the kind code.
+    pub fn validate(&self) -> Result<(), MsgError> {
+        self.kind()?;
+        Ok(())
+    }
+}
+
 /// Command on `sg/arm/command`: a target tool pose in the robot base frame.
 #[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend)]
 #[repr(C)]
@@ -77,7 +159,7 @@ impl ArmCommand {
 /// [`ArmCommand`] send.
 #[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend)]
 #[repr(C)]
-#[type_name("sg.ExecutorStatus.v1")]
+#[type_name("sg.ExecutorStatus.v2")]
 pub struct ExecutorStatus {
     /// Publisher sequence number, +1 per sample.
     pub seq: u64,
@@ -99,11 +181,16 @@ pub struct ExecutorStatus {
     pub latency_p99_ns: u64,
     /// Largest state-to-command latency in the window, nanoseconds.
     pub latency_max_ns: u64,
-    /// Latched fault reason (defined by the executor crate); 0 exactly when `state` is not
-    /// `Fault`.
-    pub fault_code: u16,
+    /// Actions rejected by `validate()` since start.
+    pub rejected_action_count: u64,
+    /// `seq` of the action in use (0 when none).
+    pub action_seq: u64,
     /// An [`ExecutorState`] code, read it with [`ExecutorStatus::state`].
     pub state: u8,
+    /// The latched [`FaultCode`]; 0 exactly when `state` is not `Fault`.
+    pub fault_code: u8,
+    /// The [`HoldReason`]; 0 exactly when `state` is not `Holding`.
+    pub hold_reason: u8,
 }
 
 impl ExecutorStatus {
@@ -112,14 +199,33 @@ impl ExecutorStatus {
         check::code("state", self.state)
     }
 
-    /// Checks the state code, that `fault_code` is non-zero exactly in `Fault`, and that the
-    /// statistics are ordered `p50 <= p99 <= max`.
+    /// The latched fault, `None` when the code is 0.
+    pub fn fault(&self) -> Result<Option<FaultCode>, MsgError> {
+        optional_code("fault_code", self.fault_code)
+    }
+
+    /// The hold reason, `None` when the code is 0.
+    pub fn hold(&self) -> Result<Option<HoldReason>, MsgError> {
+        optional_code("hold_reason", self.hold_reason)
+    }
+
+    /// Checks the state code, that `fault_code` is a valid code exactly in `Fault` and
+    /// `hold_reason` exactly in `Holding`, and that the statistics are ordered
+    /// `p50 <= p99 <= max`.
     pub fn validate(&self) -> Result<(), MsgError> {
         let state = self.state()?;
-        if (state == ExecutorState::Fault) != (self.fault_code != 0) {
-            return Err(MsgError::FaultCodeMismatch {
+        if (state == ExecutorState::Fault) != self.fault()?.is_some() {
+            return Err(MsgError::CodeStateMismatch {
+                field: "fault_code",
                 state: self.state,
-                fault_code: self.fault_code,
+                code: self.fault_code,
+            });
+        }
+        if (state == ExecutorState::Holding) != self.hold()?.is_some() {
+            return Err(MsgError::CodeStateMismatch {
+                field: "hold_reason",
+                state: self.state,
+                code: self.hold_reason,
             });
         }
         check::stats_ordered(
@@ -135,5 +241,14 @@ impl ExecutorStatus {
             self.latency_max_ns,
         )?;
         Ok(())
+    }
+}
+
+/// A code byte where 0 means "none".
+fn optional_code<T: TryFrom<u8>>(field: &'static str, value: u8) -> Result<Option<T>, MsgError> {
+    if value == 0 {
+        Ok(None)
+    } else {
+        check::code(field, value).map(Some)
     }
 }

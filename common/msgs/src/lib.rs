@@ -1,7 +1,7 @@
 //! Wire types of the shared-grasp runtime (ARCHITECTURE.md §3).
 //!
 //! Every payload is a fixed-size `#[repr(C)]` struct that derives iceoryx2's `ZeroCopySend`, has a
-//! stable versioned type name (`sg.<Name>.v1`), and carries its own `seq` and `stamp_ns`
+//! stable versioned type name (`sg.<Name>.v<N>`, bumped with every layout change), and carries its own `seq` and `stamp_ns`
 //! (`CLOCK_MONOTONIC`, nanoseconds): the iceoryx2 header has no timestamp, so staleness and drops
 //! are always judged from these two fields.
 //!
@@ -10,7 +10,8 @@
 //!   `open_<topic>` helpers.
 //! - Payloads, named by the producing process: [`driver`] ([`ArmState`], [`FtSample`]),
 //!   [`pose`] ([`ObjectEstimate`]), [`planner`] ([`HfvcAction`]), [`executor`] ([`ArmCommand`],
-//!   [`ExecutorStatus`]).
+//!   [`ExecutorStatus`], and the operator's [`ExecutorRequest`]), [`sim`] ([`SimTruth`], the
+//!   simulator's ground truth).
 //! - `validate()` on every payload returns a typed [`MsgError`] that names the field. A receiver
 //!   validates before use: a bad byte from a misbehaving process is a validation error, never UB,
 //!   because every enum travels as a plain integer code.
@@ -53,14 +54,21 @@ pub mod planner;
 pub mod pose;
 pub mod qos;
 pub mod services;
+pub mod sim;
 mod validate;
 
 pub use driver::{ArmState, DriverStatus, FtSample, FtStatus};
 pub use error::{MsgError, UnknownCode};
-pub use executor::{ArmCommand, CommandKind, ExecutorState, ExecutorStatus};
+pub use executor::{
+    ArmCommand, CommandKind, ExecutorRequest, ExecutorState, ExecutorStatus, FaultCode, HoldReason,
+    RequestKind,
+};
 pub use mode::{MAX_MODE_LEN, ModeLetter};
 pub use planner::HfvcAction;
 pub use pose::ObjectEstimate;
+pub use sim::{
+    ContactBody, MAX_TRUTH_CONTACTS, ObjectFeature, SimTruth, SolverStatus, TruthContact,
+};
 
 /// Tolerance on `|q| - 1` for the unit quaternions of a pose.
 pub const QUATERNION_NORM_TOL: f64 = 1e-6;

@@ -10,12 +10,14 @@ use crate::{MsgError, validate as check};
 /// In the frame given by `r_a`, the first `n_af` axes are force-controlled with set-points
 /// `eta_af[..n_af]` and the remaining `n_av` axes velocity-controlled with `w_av[..n_av]`. `r_a`
 /// acts on the planar hand twist `[vx, vy, ω]` in the hand frame (rows `0..n_af` force directions,
-/// rows `n_af..3` velocity directions), in the planner's generalized coordinates: any scaling of
-/// rotation by a characteristic length is shared config of planner and executor, not carried
-/// here. Unused entries of `w_av` / `eta_af` are zero.
+/// rows `n_af..3` velocity directions), in the planner's scaled coordinates: twists
+/// `[vx, vy, L·ω]` and wrenches `[fx, fy, τ/L]` with `L = characteristic_length_m` (ALGORITHMS.md
+/// §1.4: the authors' characteristic length). The action carries its own `L`, so the executor
+/// never has to agree with the planner on it through config. Unused entries of `w_av` /
+/// `eta_af` are zero.
 #[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend)]
 #[repr(C)]
-#[type_name("sg.HfvcAction.v1")]
+#[type_name("sg.HfvcAction.v2")]
 pub struct HfvcAction {
     /// Publisher sequence number, +1 per sample.
     pub seq: u64,
@@ -29,6 +31,9 @@ pub struct HfvcAction {
     /// Stability margin Ψ = min(Φ_c, Φ_g) of the planned mode (dimensionless, ≥ 0: a sine or an
     /// angle in the scaled wrench space, as `sg plan` reports it).
     pub psi: f64,
+    /// The characteristic length `L` of the scaled coordinates (m, > 0): the planner's scene
+    /// `characteristic_length`.
+    pub characteristic_length_m: f64,
     /// `R_a`, row-major (`r_a[row][col]`); orthonormal for actions from our planner.
     pub r_a: [[f64; 3]; 3],
     /// Velocity set-points of the velocity-controlled axes (`w_av[..n_av]`, each ≥ 0 after the
@@ -67,14 +72,20 @@ impl HfvcAction {
         self.eta_af.get(..usize::from(self.n_af)).unwrap_or(&[])
     }
 
-    /// Checks, in order: finite numbers; `n_af + n_av = 3` with `n_av` in `1..=2`; mode;
+    /// Checks, in order: finite numbers; `characteristic_length_m > 0`; `n_af + n_av = 3` with `n_av` in `1..=2`; mode;
     /// `R_a` invertible then orthonormal; `w_av ≥ 0`; unused entries zero; `psi ≥ 0`;
     /// `valid_for_ns > 0`.
     pub fn validate(&self) -> Result<(), MsgError> {
         check::finite("psi", &[self.psi])?;
+        check::finite("characteristic_length_m", &[self.characteristic_length_m])?;
         check::finite_matrix("r_a", &self.r_a)?;
         check::finite("w_av", &self.w_av)?;
         check::finite("eta_af", &self.eta_af)?;
+        if self.characteristic_length_m <= 0.0 {
+            return Err(MsgError::NotPositive {
+                field: "characteristic_length_m",
+            });
+        }
         if u16::from(self.n_af) + u16::from(self.n_av) != 3 {
             return Err(MsgError::AxisCount {
                 n_af: self.n_af,

@@ -9,9 +9,9 @@
 //! [`SUBSCRIBER_MAX_BORROWED_SAMPLES`] samples at once: copy the payload out
 //! (`*sample.payload()`) and drop the sample.
 //!
-//! Every topic has exactly one writer (`max_publishers = 1`): a second publisher (say the
-//! simulator started next to the real driver) fails to create its port instead of interleaving
-//! samples.
+//! Every control topic has exactly one writer (`max_publishers = 1`): a second publisher (say
+//! the simulator started next to the real driver) fails to create its port instead of
+//! interleaving samples. Only the operator's `sg/executor/request` allows two.
 
 use core::fmt::Debug;
 
@@ -22,7 +22,10 @@ use iceoryx2::service::builder::publish_subscribe::{Builder, PublishSubscribeOpe
 use iceoryx2::service::port_factory::publish_subscribe::PortFactory;
 use iceoryx2::service::service_name::ServiceNameError;
 
-use crate::{ArmCommand, ArmState, ExecutorStatus, FtSample, HfvcAction, ObjectEstimate, services};
+use crate::{
+    ArmCommand, ArmState, ExecutorRequest, ExecutorStatus, FtSample, HfvcAction, ObjectEstimate,
+    SimTruth, services,
+};
 
 /// Subscriber buffer capacity of every topic: only the newest sample is kept.
 pub const SUBSCRIBER_MAX_BUFFER_SIZE: usize = 1;
@@ -76,6 +79,18 @@ impl Topic for ExecutorStatus {
     /// launcher, recorder, viewer, spare.
     const MAX_SUBSCRIBERS: usize = 4;
 }
+impl Topic for ExecutorRequest {
+    const SERVICE: &'static str = services::EXECUTOR_REQUEST;
+    /// Operators take turns: the CLI's publisher lives only while it sends.
+    const MAX_PUBLISHERS: usize = 2;
+    /// executor, recorder.
+    const MAX_SUBSCRIBERS: usize = 2;
+}
+impl Topic for SimTruth {
+    const SERVICE: &'static str = services::SIM_TRUTH;
+    /// tests, recorder, viewer, spare.
+    const MAX_SUBSCRIBERS: usize = 4;
+}
 
 /// Sets the latest-value QoS of topic `T` (see the module docs).
 pub fn latest_value<T: Topic, S: Service>(builder: TopicBuilder<T, S>) -> TopicBuilder<T, S> {
@@ -114,6 +129,16 @@ pub fn plan_action<S: Service>(b: TopicBuilder<HfvcAction, S>) -> TopicBuilder<H
 pub fn executor_status<S: Service>(
     b: TopicBuilder<ExecutorStatus, S>,
 ) -> TopicBuilder<ExecutorStatus, S> {
+    latest_value(b)
+}
+/// QoS of `sg/executor/request`.
+pub fn executor_request<S: Service>(
+    b: TopicBuilder<ExecutorRequest, S>,
+) -> TopicBuilder<ExecutorRequest, S> {
+    latest_value(b)
+}
+/// QoS of `sg/sim/truth`.
+pub fn sim_truth<S: Service>(b: TopicBuilder<SimTruth, S>) -> TopicBuilder<SimTruth, S> {
     latest_value(b)
 }
 
@@ -187,5 +212,17 @@ pub fn open_plan_action<S: Service>(
 pub fn open_executor_status<S: Service>(
     node: &Node<S>,
 ) -> Result<TopicPort<ExecutorStatus, S>, OpenTopicError> {
+    open(node)
+}
+/// Opens `sg/executor/request`.
+pub fn open_executor_request<S: Service>(
+    node: &Node<S>,
+) -> Result<TopicPort<ExecutorRequest, S>, OpenTopicError> {
+    open(node)
+}
+/// Opens `sg/sim/truth`.
+pub fn open_sim_truth<S: Service>(
+    node: &Node<S>,
+) -> Result<TopicPort<SimTruth, S>, OpenTopicError> {
     open(node)
 }

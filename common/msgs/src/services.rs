@@ -12,13 +12,19 @@ pub const OBJECT_ESTIMATE: &str = "sg/object/estimate";
 pub const PLAN_ACTION: &str = "sg/plan/action";
 /// [`crate::ExecutorStatus`], executor -> launcher, recorder, 10-50 Hz.
 pub const EXECUTOR_STATUS: &str = "sg/executor/status";
+/// [`crate::ExecutorRequest`], operator (`sg executor arm`) -> executor, on demand.
+pub const EXECUTOR_REQUEST: &str = "sg/executor/request";
+/// [`crate::SimTruth`], simulator -> tests, reports; one per simulated tick.
+pub const SIM_TRUTH: &str = "sg/sim/truth";
 
 /// Every service name above.
-pub const ALL: [&str; 6] = [
+pub const ALL: [&str; 8] = [
     ARM_STATE,
     ARM_FT,
     ARM_COMMAND,
     OBJECT_ESTIMATE,
     PLAN_ACTION,
     EXECUTOR_STATUS,
+    EXECUTOR_REQUEST,
+    SIM_TRUTH,
 ];

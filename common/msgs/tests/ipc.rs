@@ -11,7 +11,8 @@ use iceoryx2::port::update_connections::UpdateConnections;
 use iceoryx2::prelude::*;
 use sg_msgs::qos::{self, Topic};
 use sg_msgs::{
-    ArmCommand, ArmState, ExecutorStatus, FtSample, HfvcAction, ObjectEstimate, services,
+    ArmCommand, ArmState, ExecutorRequest, ExecutorStatus, FtSample, HfvcAction, ObjectEstimate,
+    SimTruth, services,
 };
 
 #[test]
@@ -104,7 +105,11 @@ fn assert_service<T: Topic>(node: &Node<local::Service>, type_name: &str) {
         "{type_name}: buffer"
     );
     assert_eq!(config.subscriber_max_borrowed_samples(), 2, "{type_name}");
-    assert_eq!(config.max_publishers(), 1, "{type_name}: one writer");
+    assert_eq!(
+        config.max_publishers(),
+        T::MAX_PUBLISHERS,
+        "{type_name}: writers"
+    );
     assert_eq!(config.max_subscribers(), T::MAX_SUBSCRIBERS, "{type_name}");
 }
 
@@ -116,8 +121,16 @@ fn every_topic_has_its_type_name_and_latest_value_qos() {
     assert_service::<FtSample>(&node, "sg.FtSample.v1");
     assert_service::<ArmCommand>(&node, "sg.ArmCommand.v1");
     assert_service::<ObjectEstimate>(&node, "sg.ObjectEstimate.v1");
-    assert_service::<HfvcAction>(&node, "sg.HfvcAction.v1");
-    assert_service::<ExecutorStatus>(&node, "sg.ExecutorStatus.v1");
+    assert_service::<HfvcAction>(&node, "sg.HfvcAction.v2");
+    assert_service::<ExecutorStatus>(&node, "sg.ExecutorStatus.v2");
+    assert_service::<ExecutorRequest>(&node, "sg.ExecutorRequest.v1");
+    assert_service::<SimTruth>(&node, "sg.SimTruth.v1");
+    assert_eq!(
+        <ArmState as Topic>::MAX_PUBLISHERS,
+        1,
+        "one writer per control topic"
+    );
+    assert_eq!(<ExecutorRequest as Topic>::MAX_PUBLISHERS, 2);
     assert_eq!(
         services::ALL,
         [
@@ -126,7 +139,9 @@ fn every_topic_has_its_type_name_and_latest_value_qos() {
             "sg/arm/command",
             "sg/object/estimate",
             "sg/plan/action",
-            "sg/executor/status"
+            "sg/executor/status",
+            "sg/executor/request",
+            "sg/sim/truth"
         ]
     );
 }
@@ -149,8 +164,10 @@ fn payload_sizes_are_pinned() {
     assert_eq!(size_of::<FtSample>(), 80);
     assert_eq!(size_of::<ArmCommand>(), 88);
     assert_eq!(size_of::<ObjectEstimate>(), 88);
-    assert_eq!(size_of::<HfvcAction>(), 184);
-    assert_eq!(size_of::<ExecutorStatus>(), 88);
+    assert_eq!(size_of::<HfvcAction>(), 192);
+    assert_eq!(size_of::<ExecutorStatus>(), 104);
+    assert_eq!(size_of::<ExecutorRequest>(), 24);
+    assert_eq!(size_of::<SimTruth>(), 1272);
 }
 
 #[test]

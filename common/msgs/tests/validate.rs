@@ -5,7 +5,9 @@ mod common;
 
 use common::{arm_command, arm_state, executor_status, ft_sample, hfvc_action, object_estimate};
 use sg_msgs::{
-    CommandKind, DriverStatus, ExecutorState, FtStatus, ModeLetter, MsgError, UnknownCode, mode,
+    CommandKind, ContactBody, DriverStatus, ExecutorRequest, ExecutorState, FaultCode, FtStatus,
+    HoldReason, MAX_TRUTH_CONTACTS, ModeLetter, MsgError, ObjectFeature, RequestKind, SimTruth,
+    SolverStatus, TruthContact, UnknownCode, mode,
 };
 
 #[test]
@@ -479,21 +481,137 @@ fn status_fault_code_iff_fault() {
     m.fault_code = 0;
     assert_eq!(
         m.validate(),
-        Err(MsgError::FaultCodeMismatch {
+        Err(MsgError::CodeStateMismatch {
+            field: "fault_code",
             state: 4,
-            fault_code: 0
+            code: 0
         })
     );
-    m.fault_code = 17;
+    m.fault_code = FaultCode::WrenchLimit.as_u8();
     m.validate().expect("fault with a code");
+    assert_eq!(m.fault(), Ok(Some(FaultCode::WrenchLimit)));
+    m.fault_code = 200;
+    assert_eq!(
+        m.validate(),
+        Err(MsgError::InvalidCode {
+            field: "fault_code",
+            value: 200
+        })
+    );
+    m.fault_code = FaultCode::WrenchLimit.as_u8();
+    m.state = ExecutorState::Holding.as_u8();
+    m.hold_reason = HoldReason::NoAction.as_u8();
+    assert_eq!(
+        m.validate(),
+        Err(MsgError::CodeStateMismatch {
+            field: "fault_code",
+            state: 3,
+            code: FaultCode::WrenchLimit.as_u8()
+        })
+    );
+}
+
+#[test]
+fn status_hold_reason_iff_holding() {
+    let mut m = executor_status();
     m.state = ExecutorState::Holding.as_u8();
     assert_eq!(
         m.validate(),
-        Err(MsgError::FaultCodeMismatch {
+        Err(MsgError::CodeStateMismatch {
+            field: "hold_reason",
             state: 3,
-            fault_code: 17
+            code: 0
         })
     );
+    m.hold_reason = HoldReason::ActionExpired.as_u8();
+    m.validate().expect("holding with a reason");
+    m.state = ExecutorState::Running.as_u8();
+    assert_eq!(
+        m.validate(),
+        Err(MsgError::CodeStateMismatch {
+            field: "hold_reason",
+            state: 2,
+            code: HoldReason::ActionExpired.as_u8()
+        })
+    );
+}
+
+#[test]
+fn action_needs_a_positive_characteristic_length() {
+    let mut a = hfvc_action();
+    a.characteristic_length_m = 0.0;
+    assert_eq!(
+        a.validate(),
+        Err(MsgError::NotPositive {
+            field: "characteristic_length_m"
+        })
+    );
+    a.characteristic_length_m = f64::NAN;
+    assert!(matches!(
+        a.validate(),
+        Err(MsgError::NotFinite {
+            field: "characteristic_length_m",
+            ..
+        })
+    ));
+}
+
+#[test]
+fn executor_request_kind_is_checked() {
+    let mut r = ExecutorRequest {
+        seq: 1,
+        stamp_ns: 5,
+        kind: RequestKind::Arm.as_u8(),
+    };
+    r.validate().expect("arm request");
+    r.kind = 0;
+    assert_eq!(
+        r.validate(),
+        Err(MsgError::InvalidCode {
+            field: "kind",
+            value: 0
+        })
+    );
+}
+
+#[test]
+fn truth_checks_counts_and_letters() {
+    let mut contact = TruthContact::EMPTY;
+    contact.body = ContactBody::Environment.as_u8();
+    contact.object_feature = ObjectFeature::Vertex.as_u8();
+    contact.letter = b'f';
+    contact.normal_into_object_in_plane = [0.0, 1.0];
+    let mut t = SimTruth {
+        seq: 1,
+        stamp_ns: 2,
+        tick: 3,
+        object_pose_in_plane: [0.0, 0.05, 0.0],
+        hand_pose_in_plane: [0.0, 0.1, 0.0],
+        flange_pose_in_plane: [0.0, 0.1, 0.0],
+        contacts: [TruthContact::EMPTY; MAX_TRUTH_CONTACTS],
+        contact_count: 1,
+        mode: [0; 16],
+        mode_len: 1,
+        solver_status: SolverStatus::Solved.as_u8(),
+    };
+    t.contacts[0] = contact;
+    t.mode[0] = b'f';
+    t.validate().expect("one sticking contact");
+    assert_eq!(t.mode_str(), "f");
+    t.mode_len = 2;
+    assert!(matches!(t.validate(), Err(MsgError::ModeLength { .. })));
+    t.mode_len = 1;
+    t.contacts[0].gap_m = f64::INFINITY;
+    assert!(matches!(t.validate(), Err(MsgError::NotFinite { .. })));
+    t.contacts[0].gap_m = 0.0;
+    t.contacts[0].letter = b'x';
+    assert!(matches!(
+        t.validate(),
+        Err(MsgError::InvalidCode {
+            field: "contacts.letter",
+            ..
+        })
+    ));
 }
 
 #[test]

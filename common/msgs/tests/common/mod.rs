@@ -68,6 +68,7 @@ pub fn hfvc_action() -> HfvcAction {
         based_on_estimate_seq: 10,
         valid_for_ns: 50_000_000,
         psi: 0.108_185,
+        characteristic_length_m: 0.15,
         r_a: [[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]],
         w_av: [0.01, 0.2, 0.0],
         eta_af: [-3.5, 0.0, 0.0],
@@ -91,8 +92,11 @@ pub fn executor_status() -> ExecutorStatus {
         latency_p50_ns: 40_000,
         latency_p99_ns: 90_000,
         latency_max_ns: 300_000,
-        fault_code: 0,
+        rejected_action_count: 0,
+        action_seq: 11,
         state: ExecutorState::Running.as_u8(),
+        fault_code: 0,
+        hold_reason: 0,
     }
 }
 
