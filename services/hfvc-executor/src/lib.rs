@@ -1,0 +1,1 @@
+//! The 500 Hz HFVC executor (work in progress).

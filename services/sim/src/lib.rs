@@ -1,0 +1,1 @@
+//! Quasi-static planar simulator (work in progress).
