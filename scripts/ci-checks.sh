@@ -22,5 +22,10 @@ echo "== cargo fmt --all --check"
 cargo fmt --all --check
 echo "== cargo clippy --workspace --all-targets -- -D warnings"
 cargo clippy --workspace --all-targets -- -D warnings
+echo "== the servo must not link the planner's solver stack (ARCHITECTURE.md §2)"
+if cargo tree -p sg-hfvc-executor -e normal --prefix none | grep -E '^(clarabel|sg-mechanics) ' ; then
+  echo "sg-hfvc-executor depends on the solver stack (see above)" >&2
+  exit 1
+fi
 echo "== cargo test --workspace (the README's test command)"
 cargo test --workspace

@@ -2,8 +2,10 @@
 //! results, so the reports are unit-tested without spawning the binary.
 //!
 //! Today: `sg modes`, `sg plan`, `sg optimize`, `sg sweep` (and `sg plot`), the offline tools
-//! of a researcher; the process launcher (`sg launch`) joins later.
+//! of a researcher; and the first runtime tools, `sg action publish` (a fixed HFVC action for
+//! the servo half) and `sg executor arm|disarm`. The process launcher (`sg launch`) joins later.
 
+pub mod action;
 pub mod chart;
 pub mod cone_plot;
 pub mod mode_arg;
@@ -11,5 +13,6 @@ pub mod modes;
 pub mod named;
 pub mod optimize;
 pub mod plan;
+pub mod publish;
 pub mod scene_file;
 pub mod sweep;

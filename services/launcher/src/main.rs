@@ -23,6 +23,16 @@ struct Cli {
 
 #[derive(Debug, Subcommand)]
 enum Command {
+    /// Runtime: HFVC actions on `sg/plan/action`.
+    Action {
+        #[command(subcommand)]
+        command: ActionCommand,
+    },
+    /// Runtime: operator requests to the running HFVC executor.
+    Executor {
+        #[command(subcommand)]
+        command: ExecutorCommand,
+    },
     /// Enumerate the contact modes of a scene with their cones and Φ_g (JSON on stdout).
     Modes {
         /// Scene file (JSON).
@@ -165,6 +175,142 @@ impl From<PhiGArg> for PhiGVariant {
     }
 }
 
+/// Where the runtime subcommands find the process set: the iceoryx2 prefix.
+#[derive(Debug, clap::Args)]
+struct IpcArgs {
+    /// iceoryx2 `global.prefix` of the process set (default: $SG_IOX2_PREFIX, else the
+    /// setup's `process.iceoryx2_prefix`, else iceoryx2's default).
+    #[arg(long)]
+    iceoryx2_prefix: Option<String>,
+    /// Robot setup whose `process.iceoryx2_prefix` to use.
+    #[arg(long)]
+    setup: Option<PathBuf>,
+}
+
+impl IpcArgs {
+    fn context(&self) -> Result<sg_ipc::IpcContext, String> {
+        let setup_prefix = match &self.setup {
+            Some(path) => {
+                sg_config::load_robot_setup(path)
+                    .map_err(|e| e.to_string())?
+                    .process
+                    .iceoryx2_prefix
+            }
+            None => None,
+        };
+        sg_ipc::IpcContext::resolve(self.iceoryx2_prefix.as_deref(), setup_prefix.as_deref())
+            .map_err(|e| e.to_string())
+    }
+}
+
+#[derive(Debug, Subcommand)]
+enum ActionCommand {
+    /// Publish one fixed action (the `selected` block of `sg plan` output, or such a block
+    /// with its own `characteristic_length`) until Ctrl-C, so the servo half runs without
+    /// the planner.
+    Publish {
+        /// Action file: `sg plan` JSON output, or its `selected` block.
+        action: PathBuf,
+        /// Validity horizon stamped on the action (s); past it the executor holds.
+        #[arg(long, default_value_t = 10.0)]
+        valid_for_s: f64,
+        /// Task stage to stamp on the action.
+        #[arg(long, default_value_t = 0)]
+        stage: u32,
+        /// Override the file's characteristic length L (m).
+        #[arg(long)]
+        characteristic_length: Option<f64>,
+        /// Re-send a freshly stamped copy at this rate (Hz); default: send once and keep it
+        /// available to late subscribers.
+        #[arg(long)]
+        repeat_hz: Option<f64>,
+        /// Stop after this many seconds (default: until Ctrl-C).
+        #[arg(long)]
+        duration_s: Option<f64>,
+        #[command(flatten)]
+        ipc: IpcArgs,
+    },
+}
+
+#[derive(Debug, Subcommand)]
+enum ExecutorCommand {
+    /// Arm the executor, or re-arm it after a latched fault.
+    Arm {
+        #[command(flatten)]
+        ipc: IpcArgs,
+    },
+    /// Disarm the executor: it holds and goes idle.
+    Disarm {
+        #[command(flatten)]
+        ipc: IpcArgs,
+    },
+}
+
+/// A duration in seconds from the command line: finite and positive.
+fn seconds(name: &str, value: f64) -> Result<std::time::Duration, String> {
+    if value.is_finite() && value > 0.0 && value < 1e9 {
+        Ok(std::time::Duration::from_secs_f64(value))
+    } else {
+        Err(format!(
+            "--{name} must be a positive number of seconds, got {value}"
+        ))
+    }
+}
+
+fn run_action(command: ActionCommand) -> Result<String, String> {
+    let ActionCommand::Publish {
+        action,
+        valid_for_s,
+        stage,
+        characteristic_length,
+        repeat_hz,
+        duration_s,
+        ipc,
+    } = command;
+    let valid_for = seconds("valid-for-s", valid_for_s)?;
+    let duration = duration_s.map(|d| seconds("duration-s", d)).transpose()?;
+    if let Some(hz) = repeat_hz
+        && !(hz.is_finite() && hz > 0.0)
+    {
+        return Err(format!("--repeat-hz must be positive, got {hz}"));
+    }
+    let spec = sg_launcher::action::load_action(
+        &action,
+        valid_for.as_nanos() as u64,
+        stage,
+        characteristic_length,
+    )
+    .map_err(|e| e.to_string())?;
+    let ctx = ipc.context()?;
+    let shutdown = sg_ipc::Shutdown::install().map_err(|e| e.to_string())?;
+    eprintln!(
+        "sg action publish: mode {} (n_af {}, n_av {}), valid {} s, prefix {}",
+        spec.action.mode_str(),
+        spec.action.n_af,
+        spec.action.n_av,
+        valid_for.as_secs_f64(),
+        ctx.prefix().unwrap_or("(iceoryx2 default)")
+    );
+    let options = sg_launcher::publish::PublishOptions {
+        repeat_hz,
+        duration,
+    };
+    let summary = sg_launcher::publish::publish_action(&ctx, &spec.action, &options, &shutdown)
+        .map_err(|e| e.to_string())?;
+    Ok(format!("sent {} action sample(s)", summary.sent))
+}
+
+fn run_executor(command: ExecutorCommand) -> Result<String, String> {
+    let (kind, ipc) = match command {
+        ExecutorCommand::Arm { ipc } => (sg_msgs::RequestKind::Arm, ipc),
+        ExecutorCommand::Disarm { ipc } => (sg_msgs::RequestKind::Disarm, ipc),
+    };
+    let ctx = ipc.context()?;
+    sg_launcher::publish::send_executor_request(&ctx, kind, std::time::Duration::from_millis(500))
+        .map_err(|e| e.to_string())?;
+    Ok(format!("sent {kind:?} request"))
+}
+
 #[derive(Debug, Clone, Copy, ValueEnum)]
 enum FormatArg {
     /// Pretty JSON.
@@ -175,6 +321,8 @@ enum FormatArg {
 
 fn run(cli: Cli) -> Result<String, String> {
     match cli.command {
+        Command::Action { command } => run_action(command),
+        Command::Executor { command } => run_executor(command),
         Command::Plot { scene, mode, svg } => {
             let request = sg_launcher::cone_plot::PlotRequest { mode, svg };
             sg_launcher::cone_plot::run(&scene, &request).map_err(|e| e.to_string())

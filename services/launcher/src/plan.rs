@@ -31,6 +31,9 @@ fn vec3(v: &[f64]) -> [Num; 3] {
 pub struct PlanReport {
     /// The scene's name.
     pub scene: String,
+    /// The scene's characteristic length `L` (m) that scales the printed HFVC
+    /// (`ALGORITHMS.md` §1.4); `sg action publish` puts it into the action.
+    pub characteristic_length: f64,
     /// Number of enumerated shared-grasp modes.
     pub enumerated_modes: usize,
     /// Modes with Φ_g above the positive-margin tolerance, in enumeration order.
@@ -211,6 +214,7 @@ impl PlanReport {
             });
         Self {
             scene: scene.name.clone(),
+            characteristic_length: scene.characteristic_length,
             enumerated_modes: plan.modes.modes.len(),
             candidates: plan
                 .modes
@@ -485,7 +489,13 @@ mod tests {
             json.find(&format!("\"{key}\""))
                 .unwrap_or_else(|| panic!("{key} is printed"))
         };
-        let top = ["scene", "enumerated_modes", "candidates", "solutions"];
+        let top = [
+            "scene",
+            "characteristic_length",
+            "enumerated_modes",
+            "candidates",
+            "solutions",
+        ];
         assert!(top.windows(2).all(|w| at(w[0]) < at(w[1])));
         let sel = json.find("\"selected\"").expect("selected");
         let status = json.rfind("\"status\"").expect("status");

@@ -1,0 +1,96 @@
+//! The command line of the `sg-hfvc-executor` binary (parsed here so tests can check it).
+
+use std::path::PathBuf;
+use std::time::Duration;
+
+use clap::{Parser, ValueEnum};
+
+use crate::service::{ClockSource, ServiceOptions};
+
+/// The 500 Hz HFVC executor: answers every `ArmState` with one `ArmCommand`.
+#[derive(Debug, Clone, PartialEq, Eq, Parser)]
+#[command(name = "sg-hfvc-executor", version, about)]
+pub struct Cli {
+    /// Robot setup file (`config/<setup>.toml`).
+    #[arg(long, value_name = "SETUP.toml")]
+    pub setup: PathBuf,
+    /// iceoryx2 `global.prefix` (default: $SG_IOX2_PREFIX, then the setup's
+    /// `process.iceoryx2_prefix`, then iceoryx2's default).
+    #[arg(long, value_name = "P")]
+    pub iceoryx2_prefix: Option<String>,
+    /// Tick clock: CLOCK_MONOTONIC, or the newest ArmState's stamp (lockstep simulator).
+    #[arg(long, value_enum, default_value_t = ClockArg::Monotonic)]
+    pub clock: ClockArg,
+    /// Armed at start (otherwise wait for an Arm request on sg/executor/request).
+    #[arg(long)]
+    pub arm: bool,
+    /// Answer no state until the first valid action has arrived.
+    #[arg(long)]
+    pub wait_for_action: bool,
+    /// Sleep between polls while no state comes, microseconds (0 spins).
+    #[arg(long, value_name = "N", default_value_t = 100)]
+    pub poll_interval_us: u64,
+    /// Shut down (hold, then Stop) after answering N states.
+    #[arg(long, value_name = "N")]
+    pub max_ticks: Option<u64>,
+}
+
+/// `--clock` values.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum ClockArg {
+    /// CLOCK_MONOTONIC.
+    Monotonic,
+    /// The newest ArmState's stamp_ns.
+    Driver,
+}
+
+impl Cli {
+    /// The service options these flags ask for.
+    #[must_use]
+    pub fn service_options(&self) -> ServiceOptions {
+        ServiceOptions {
+            clock: match self.clock {
+                ClockArg::Monotonic => ClockSource::Monotonic,
+                ClockArg::Driver => ClockSource::Driver,
+            },
+            arm_at_start: self.arm,
+            wait_for_action: self.wait_for_action,
+            poll_interval: Duration::from_micros(self.poll_interval_us),
+            max_ticks: self.max_ticks,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn defaults_and_flags_parse() {
+        let cli = Cli::try_parse_from(["sg-hfvc-executor", "--setup", "s.toml"]).expect("parses");
+        assert_eq!(cli.service_options(), ServiceOptions::default());
+        let cli = Cli::try_parse_from([
+            "sg-hfvc-executor",
+            "--setup",
+            "s.toml",
+            "--iceoryx2-prefix",
+            "p_",
+            "--clock",
+            "driver",
+            "--arm",
+            "--wait-for-action",
+            "--poll-interval-us",
+            "0",
+            "--max-ticks",
+            "7",
+        ])
+        .expect("parses");
+        let o = cli.service_options();
+        assert_eq!(cli.iceoryx2_prefix.as_deref(), Some("p_"));
+        assert_eq!(o.clock, ClockSource::Driver);
+        assert!(o.arm_at_start && o.wait_for_action);
+        assert!(o.poll_interval.is_zero());
+        assert_eq!(o.max_ticks, Some(7));
+        assert!(Cli::try_parse_from(["sg-hfvc-executor"]).is_err());
+    }
+}

@@ -1,0 +1,565 @@
+//! [`ExecutorService`]: the executor's iceoryx2 ports around [`HfvcExecutor`] (ARCHITECTURE §3).
+//!
+//! Subscribes `sg/arm/state`, `sg/arm/ft`, `sg/plan/action`, `sg/executor/request`; publishes
+//! `sg/arm/command` and `sg/executor/status`, all with the shared latest-value QoS
+//! (`sg_msgs::qos`), so no publisher ever blocks on a slow reader.
+//!
+//! Pacing: the driver owns the clock. [`ExecutorService::step`] polls every subscriber once
+//! (receive until empty, keep the newest; it never waits on the planner) and answers each new
+//! `ArmState` with exactly one `ArmCommand` naming it (`answers_state_seq`), which is what the
+//! lockstep simulator waits for. [`ExecutorService::run`] repeats `step` with a short sleep and
+//! on shutdown holds first, then sends one Stop.
+
+use std::time::{Duration, Instant};
+
+use iceoryx2::node::Node;
+use iceoryx2::port::publisher::{Publisher, PublisherCreateError};
+use iceoryx2::port::subscriber::{Subscriber, SubscriberCreateError};
+use iceoryx2::port::update_connections::UpdateConnections;
+use iceoryx2::port::{ReceiveError, SendError};
+use iceoryx2::service::ipc;
+use sg_config::RobotSetup;
+use sg_ipc::{Clock, IpcContext, IpcError, LoopStats, MonotonicClock, Shutdown, WindowSummary};
+use sg_msgs::qos::{self, OpenTopicError, Topic};
+use sg_msgs::{
+    ArmCommand, ArmState, ExecutorRequest, ExecutorStatus, FtSample, HfvcAction, RequestKind,
+};
+
+use crate::executor::{ExecutorError, HfvcExecutor, TickInputs};
+use crate::request_gate::RequestGate;
+use crate::safety::seconds_to_ns;
+
+/// Name of the executor's iceoryx2 node.
+pub const NODE_NAME: &str = "sg-hfvc-executor";
+/// States answered with Hold after a shutdown request, before the Stop.
+pub const SHUTDOWN_HOLD_TICKS: u32 = 20;
+/// Longest hold phase after a shutdown request (when states stop coming).
+pub const SHUTDOWN_HOLD_TIME: Duration = Duration::from_millis(50);
+/// How often the publishers refresh their connections while no state comes, so a late
+/// subscriber (recorder, launcher) gets the history sample.
+const CONNECTION_REFRESH: Duration = Duration::from_millis(10);
+
+/// Which clock `now` of a tick comes from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum ClockSource {
+    /// `CLOCK_MONOTONIC` (the service clock): a driver streaming in real time.
+    #[default]
+    Monotonic,
+    /// The newest `ArmState`'s `stamp_ns`: the lockstep simulator's simulated clock. Loop
+    /// latency is then measured from the state's arrival (its stamp is on another clock).
+    Driver,
+}
+
+/// How the service runs.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct ServiceOptions {
+    /// The tick clock (default: monotonic).
+    pub clock: ClockSource,
+    /// Armed at start, without an `Arm` request (default: false).
+    pub arm_at_start: bool,
+    /// Answer no state until the first valid action arrived (default: false): makes lockstep
+    /// runs deterministic.
+    pub wait_for_action: bool,
+    /// Sleep between polls while no state comes (default: 100 µs; zero spins).
+    pub poll_interval: Duration,
+    /// Shut down (hold, Stop) after answering this many states (default: none).
+    pub max_ticks: Option<u64>,
+}
+
+impl Default for ServiceOptions {
+    fn default() -> Self {
+        Self {
+            clock: ClockSource::Monotonic,
+            arm_at_start: false,
+            wait_for_action: false,
+            poll_interval: Duration::from_micros(100),
+            max_ticks: None,
+        }
+    }
+}
+
+/// Why the service could not be created.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum CreateError {
+    /// The node could not be created.
+    #[error(transparent)]
+    Ipc(#[from] IpcError),
+    /// The setup is unusable for the executor.
+    #[error(transparent)]
+    Executor(#[from] ExecutorError),
+    /// A topic could not be opened.
+    #[error(transparent)]
+    Topic(#[from] OpenTopicError),
+    /// A publisher could not be created (a second executor already holds the single slot?).
+    #[error("cannot create the publisher of {topic}: {source}")]
+    Publisher {
+        /// Service name.
+        topic: &'static str,
+        /// iceoryx2's reason.
+        #[source]
+        source: PublisherCreateError,
+    },
+    /// A subscriber could not be created.
+    #[error("cannot create the subscriber of {topic}: {source}")]
+    Subscriber {
+        /// Service name.
+        topic: &'static str,
+        /// iceoryx2's reason.
+        #[source]
+        source: SubscriberCreateError,
+    },
+}
+
+/// Why a step failed.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, thiserror::Error)]
+#[non_exhaustive]
+pub enum StepError {
+    /// Receiving from a topic failed.
+    #[error("cannot receive from {topic}: {source}")]
+    Receive {
+        /// Service name.
+        topic: &'static str,
+        /// iceoryx2's reason.
+        #[source]
+        source: ReceiveError,
+    },
+    /// Sending on a topic failed.
+    #[error("cannot send on {topic}: {source}")]
+    Send {
+        /// Service name.
+        topic: &'static str,
+        /// iceoryx2's reason.
+        #[source]
+        source: SendError,
+    },
+}
+
+/// What one [`ExecutorService::step`] did.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct StepReport {
+    /// `seq` of the state answered (with one `ArmCommand`), if any.
+    pub answered_state_seq: Option<u64>,
+    /// Whether an `ExecutorStatus` was published.
+    pub status_published: bool,
+}
+
+type Sub<T> = Subscriber<ipc::Service, T, ()>;
+type Pub<T> = Publisher<ipc::Service, T, ()>;
+
+/// The executor process minus `main`: ports, pacing, statistics. See the module docs.
+#[derive(Debug)]
+pub struct ExecutorService<C: Clock = MonotonicClock> {
+    arm_sub: Sub<ArmState>,
+    ft_sub: Sub<FtSample>,
+    action_sub: Sub<HfvcAction>,
+    request_sub: Sub<ExecutorRequest>,
+    command_pub: Pub<ArmCommand>,
+    status_pub: Pub<ExecutorStatus>,
+    executor: HfvcExecutor,
+    gate: RequestGate,
+    options: ServiceOptions,
+    clock: C,
+    stats: LoopStats,
+    period_ns: u64,
+    status_period_ns: u64,
+    next_status_ns: u64,
+    status_seq: u64,
+    startup_grace_ns: u64,
+    first_state_seen_ns: Option<u64>,
+    newest_arm: Option<ArmState>,
+    newest_arm_received_ns: u64,
+    newest_ft: Option<FtSample>,
+    newest_action: Option<HfvcAction>,
+    last_answered_seq: Option<u64>,
+    answered: u64,
+    last_connection_refresh: Option<Instant>,
+    // Last: the ports above drop before their node.
+    _node: Node<ipc::Service>,
+}
+
+impl ExecutorService<MonotonicClock> {
+    /// The service on `ctx` for `setup`, on `CLOCK_MONOTONIC`.
+    ///
+    /// # Errors
+    ///
+    /// [`CreateError`] when the node, a topic or a port cannot be created, or the setup's
+    /// plane is malformed.
+    pub fn create(
+        ctx: &IpcContext,
+        setup: &RobotSetup,
+        options: ServiceOptions,
+    ) -> Result<Self, CreateError> {
+        Self::create_with_clock(ctx, setup, options, MonotonicClock)
+    }
+}
+
+impl<C: Clock> ExecutorService<C> {
+    /// [`ExecutorService::create`] with a given service clock (a `ManualClock` in tests).
+    ///
+    /// # Errors
+    ///
+    /// As [`ExecutorService::create`].
+    pub fn create_with_clock(
+        ctx: &IpcContext,
+        setup: &RobotSetup,
+        options: ServiceOptions,
+        clock: C,
+    ) -> Result<Self, CreateError> {
+        let mut executor = HfvcExecutor::new(setup)?;
+        if options.arm_at_start {
+            executor.arm();
+        }
+        let node = ctx.create_node(NODE_NAME)?;
+        let arm_sub = subscriber(&qos::open_arm_state(&node)?)?;
+        let ft_sub = subscriber(&qos::open_arm_ft(&node)?)?;
+        let action_sub = subscriber(&qos::open_plan_action(&node)?)?;
+        let request_sub = subscriber(&qos::open_executor_request(&node)?)?;
+        let command_pub = publisher(&qos::open_arm_command(&node)?)?;
+        let status_pub = publisher(&qos::open_executor_status(&node)?)?;
+        let now = clock.now_ns();
+        Ok(Self {
+            arm_sub,
+            ft_sub,
+            action_sub,
+            request_sub,
+            command_pub,
+            status_pub,
+            executor,
+            gate: RequestGate::new(now),
+            options,
+            clock,
+            stats: LoopStats::new(),
+            period_ns: seconds_to_ns(setup.rates.servo_period_s()),
+            status_period_ns: seconds_to_ns(1.0 / setup.rates.status_hz).max(1),
+            next_status_ns: now,
+            status_seq: 0,
+            startup_grace_ns: seconds_to_ns(setup.max_state_age_s()),
+            first_state_seen_ns: None,
+            newest_arm: None,
+            newest_arm_received_ns: now,
+            newest_ft: None,
+            newest_action: None,
+            last_answered_seq: None,
+            answered: 0,
+            last_connection_refresh: None,
+            _node: node,
+        })
+    }
+
+    /// The executor inside (state, fault, counters).
+    pub fn executor(&self) -> &HfvcExecutor {
+        &self.executor
+    }
+
+    /// Loop statistics since start.
+    pub fn run_summary(&self) -> WindowSummary {
+        self.stats.run_summary()
+    }
+
+    /// Polls every subscriber once, answers a new `ArmState` (one `ArmCommand`), and publishes
+    /// `ExecutorStatus` when it is due (`rates.status_hz` by the service clock, ticks or not).
+    ///
+    /// A state is answered once an `FtSample` has arrived, or once the state-age limit has
+    /// passed since the first state without one (then the missing FT faults): the driver
+    /// publishes state and FT back to back and the first poll may fall between them. With
+    /// `wait_for_action` no state is answered before the first valid action.
+    ///
+    /// # Errors
+    ///
+    /// [`StepError`] when iceoryx2 fails to receive or send.
+    pub fn step(&mut self) -> Result<StepReport, StepError> {
+        self.receive_all()?;
+        let mut report = StepReport::default();
+        if let Some(arm) = self.pending_state() {
+            self.answer(&arm)?;
+            report.answered_state_seq = Some(arm.seq);
+        }
+        if self.clock.now_ns() >= self.next_status_ns {
+            self.publish_status()?;
+            report.status_published = true;
+        }
+        Ok(report)
+    }
+
+    /// Steps until `shutdown` is requested (or `max_ticks` states were answered), sleeping
+    /// `poll_interval` between polls that answered nothing; then [`Self::shut_down`]. Returns
+    /// the run's statistics.
+    ///
+    /// # Errors
+    ///
+    /// The first [`StepError`].
+    pub fn run(&mut self, shutdown: &Shutdown) -> Result<WindowSummary, StepError> {
+        while !shutdown.requested() && !self.max_ticks_reached() {
+            if self.step()?.answered_state_seq.is_none() {
+                self.idle_wait();
+            }
+        }
+        self.shut_down()?;
+        Ok(self.stats.run_summary())
+    }
+
+    /// The shutdown sequence: answer the next states with Hold at the measured pose
+    /// (`HoldReason::ShuttingDown`) for [`SHUTDOWN_HOLD_TICKS`] states or
+    /// [`SHUTDOWN_HOLD_TIME`], whichever comes first, then send one Stop (answering the next
+    /// state if one comes within two servo periods, else the last one answered).
+    ///
+    /// # Errors
+    ///
+    /// The first [`StepError`].
+    pub fn shut_down(&mut self) -> Result<(), StepError> {
+        self.executor.begin_shutdown();
+        let start = Instant::now();
+        let mut holds = 0;
+        while holds < SHUTDOWN_HOLD_TICKS && start.elapsed() < SHUTDOWN_HOLD_TIME {
+            if self.step()?.answered_state_seq.is_some() {
+                holds += 1;
+            } else {
+                self.idle_wait();
+            }
+        }
+        let wait_for_state = Duration::from_nanos(self.period_ns.saturating_mul(2));
+        let start = Instant::now();
+        let answers = loop {
+            self.receive_all()?;
+            if let Some(arm) = self.pending_state() {
+                break Some(arm);
+            }
+            if start.elapsed() >= wait_for_state {
+                break None;
+            }
+            self.idle_wait();
+        };
+        let (seq, now) = match answers {
+            Some(arm) => (arm.seq, self.tick_now(&arm)),
+            None => (
+                self.last_answered_seq.unwrap_or(0),
+                match (self.options.clock, self.newest_arm) {
+                    (ClockSource::Driver, Some(arm)) => arm.stamp_ns,
+                    _ => self.clock.now_ns(),
+                },
+            ),
+        };
+        if let Some(stop) = self.executor.stop_command(seq, now) {
+            self.send_command(stop)?;
+            self.last_answered_seq = Some(seq);
+        }
+        self.publish_status()
+    }
+
+    /// Refreshes both publishers' connections (a late subscriber gets the history sample).
+    pub fn update_connections(&self) {
+        // A failed refresh is retried on the next send or refresh; nothing to do here.
+        let _ = self.command_pub.update_connections();
+        let _ = self.status_pub.update_connections();
+    }
+
+    fn max_ticks_reached(&self) -> bool {
+        self.options
+            .max_ticks
+            .is_some_and(|max| self.answered >= max)
+    }
+
+    fn idle_wait(&mut self) {
+        let refresh_due = self
+            .last_connection_refresh
+            .is_none_or(|at| at.elapsed() >= CONNECTION_REFRESH);
+        if refresh_due {
+            self.update_connections();
+            self.last_connection_refresh = Some(Instant::now());
+        }
+        if self.options.poll_interval.is_zero() {
+            std::hint::spin_loop();
+        } else {
+            std::thread::sleep(self.options.poll_interval);
+        }
+    }
+
+    fn receive_all(&mut self) -> Result<(), StepError> {
+        if let Some(arm) = newest(&self.arm_sub)? {
+            self.newest_arm = Some(arm);
+            self.newest_arm_received_ns = self.clock.now_ns();
+        }
+        if let Some(ft) = newest(&self.ft_sub)? {
+            self.newest_ft = Some(ft);
+        }
+        if let Some(action) = newest(&self.action_sub)? {
+            self.executor.offer_action(&action);
+            self.newest_action = Some(action);
+        }
+        while let Some(sample) = self
+            .request_sub
+            .receive()
+            .map_err(receive_error::<ExecutorRequest>)?
+        {
+            let request = *sample.payload();
+            drop(sample);
+            match self.gate.decide(&request) {
+                Some(RequestKind::Arm) => {
+                    self.executor.arm();
+                }
+                Some(RequestKind::Disarm) => self.executor.disarm(),
+                None => {}
+            }
+        }
+        Ok(())
+    }
+
+    /// The newest state if it still needs an answer (see [`Self::step`]).
+    fn pending_state(&mut self) -> Option<ArmState> {
+        let arm = self.newest_arm?;
+        if self.last_answered_seq == Some(arm.seq) {
+            return None;
+        }
+        if self.options.wait_for_action && !self.executor.has_valid_action() {
+            return None;
+        }
+        if self.newest_ft.is_none() {
+            let now = self.clock.now_ns();
+            let first = *self.first_state_seen_ns.get_or_insert(now);
+            if now.saturating_sub(first) < self.startup_grace_ns {
+                return None;
+            }
+        }
+        Some(arm)
+    }
+
+    fn tick_now(&self, arm: &ArmState) -> u64 {
+        match self.options.clock {
+            ClockSource::Monotonic => self.clock.now_ns(),
+            ClockSource::Driver => arm.stamp_ns,
+        }
+    }
+
+    fn answer(&mut self, arm: &ArmState) -> Result<(), StepError> {
+        let start_ns = self.clock.now_ns();
+        self.stats.tick_started(start_ns);
+        let now = match self.options.clock {
+            ClockSource::Monotonic => start_ns,
+            ClockSource::Driver => arm.stamp_ns,
+        };
+        let inputs = TickInputs {
+            arm: *arm,
+            ft: self.newest_ft,
+            action: self.newest_action,
+        };
+        let out = self.executor.tick(&inputs, now);
+        if out.new_fault.is_some() {
+            self.gate.note_fault(start_ns);
+        }
+        if let Some(command) = out.command {
+            self.send_command(command)?;
+        }
+        let sent_ns = self.clock.now_ns();
+        // The driver's stamps are on its own (simulated) clock in driver mode: measure from
+        // when the state was received instead.
+        let origin_ns = match self.options.clock {
+            ClockSource::Monotonic => arm.stamp_ns,
+            ClockSource::Driver => self.newest_arm_received_ns,
+        };
+        self.stats.record_latency(sent_ns.saturating_sub(origin_ns));
+        if sent_ns.saturating_sub(start_ns) > self.period_ns {
+            self.stats.record_overrun();
+        }
+        self.last_answered_seq = Some(arm.seq);
+        self.answered = self.answered.saturating_add(1);
+        Ok(())
+    }
+
+    fn send_command(&self, command: ArmCommand) -> Result<(), StepError> {
+        self.command_pub
+            .send_copy(command)
+            .map(|_| ())
+            .map_err(|source| StepError::Send {
+                topic: ArmCommand::SERVICE,
+                source,
+            })
+    }
+
+    fn publish_status(&mut self) -> Result<(), StepError> {
+        let now = self.clock.now_ns();
+        let window = self.stats.take_window();
+        let report = self.executor.status();
+        self.status_seq = self.status_seq.wrapping_add(1);
+        let status = ExecutorStatus {
+            seq: self.status_seq,
+            stamp_ns: now,
+            tick_count: self.stats.total_ticks(),
+            overrun_count: self.stats.total_overruns(),
+            period_p50_ns: window.period.p50_ns,
+            period_p99_ns: window.period.p99_ns,
+            period_max_ns: window.period.max_ns,
+            latency_p50_ns: window.latency.p50_ns,
+            latency_p99_ns: window.latency.p99_ns,
+            latency_max_ns: window.latency.max_ns,
+            rejected_action_count: report.rejected_action_count,
+            action_seq: report.action_seq,
+            state: report.state.as_u8(),
+            fault_code: report.fault.map_or(0, |f| f.as_u8()),
+            hold_reason: report.hold_reason.map_or(0, |h| h.as_u8()),
+        };
+        self.status_pub
+            .send_copy(status)
+            .map_err(|source| StepError::Send {
+                topic: ExecutorStatus::SERVICE,
+                source,
+            })?;
+        self.next_status_ns = self.next_status_ns.saturating_add(self.status_period_ns);
+        if self.next_status_ns <= now {
+            self.next_status_ns = now.saturating_add(self.status_period_ns);
+        }
+        Ok(())
+    }
+}
+
+/// One line for stderr at exit: ticks, overruns, period and latency p50/p99/max (µs).
+#[must_use]
+pub fn summary_line(summary: &WindowSummary) -> String {
+    let us = |ns: u64| ns as f64 / 1_000.0;
+    format!(
+        "sg-hfvc-executor: {} ticks, {} overruns, period p50/p99/max {:.1}/{:.1}/{:.1} us, \
+         latency p50/p99/max {:.1}/{:.1}/{:.1} us",
+        summary.ticks,
+        summary.overruns,
+        us(summary.period.p50_ns),
+        us(summary.period.p99_ns),
+        us(summary.period.max_ns),
+        us(summary.latency.p50_ns),
+        us(summary.latency.p99_ns),
+        us(summary.latency.max_ns),
+    )
+}
+
+fn subscriber<T: Topic>(port: &qos::TopicPort<T, ipc::Service>) -> Result<Sub<T>, CreateError> {
+    port.subscriber_builder()
+        .create()
+        .map_err(|source| CreateError::Subscriber {
+            topic: T::SERVICE,
+            source,
+        })
+}
+
+fn publisher<T: Topic>(port: &qos::TopicPort<T, ipc::Service>) -> Result<Pub<T>, CreateError> {
+    port.publisher_builder()
+        .create()
+        .map_err(|source| CreateError::Publisher {
+            topic: T::SERVICE,
+            source,
+        })
+}
+
+fn receive_error<T: Topic>(source: ReceiveError) -> StepError {
+    StepError::Receive {
+        topic: T::SERVICE,
+        source,
+    }
+}
+
+/// Receives until empty and keeps the newest payload (copied out, sample dropped at once).
+fn newest<T: Topic>(sub: &Sub<T>) -> Result<Option<T>, StepError> {
+    let mut newest = None;
+    while let Some(sample) = sub.receive().map_err(receive_error::<T>)? {
+        newest = Some(*sample.payload());
+    }
+    Ok(newest)
+}

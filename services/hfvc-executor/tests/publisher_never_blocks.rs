@@ -1,0 +1,74 @@
+//! Over real iceoryx2, with the command topic's own QoS (`sg_msgs::qos::open_arm_command`, as
+//! the service opens it): 5,000 `ArmCommand`s at full speed into a subscriber that never reads
+//! neither block nor fail the publisher, and the subscriber then receives only the newest
+//! (RUNTIME §0.2, §A.4). Send times are printed, not asserted (no timing asserts on shared CI).
+
+use std::time::{Duration, Instant};
+
+use iceoryx2::port::publisher::Publisher;
+use iceoryx2::service::ipc;
+use sg_ipc::testing::IsolatedPrefix;
+use sg_msgs::{ArmCommand, CommandKind, qos};
+
+const SENDS: u64 = 5_000;
+
+fn command(seq: u64) -> ArmCommand {
+    ArmCommand {
+        seq,
+        stamp_ns: seq,
+        answers_state_seq: seq,
+        target_position_m_in_base: [0.5, 0.0, 0.12],
+        target_orientation_wxyz_in_base: [1.0, 0.0, 0.0, 0.0],
+        kind: CommandKind::Servo.as_u8(),
+    }
+}
+
+/// Sends seqs `first..first + SENDS`; returns the worst single send.
+fn burst(
+    publisher: &Publisher<ipc::Service, ArmCommand, ()>,
+    first: u64,
+    receivers: usize,
+) -> Duration {
+    let mut worst = Duration::ZERO;
+    for seq in first..first + SENDS {
+        let start = Instant::now();
+        let reached = publisher
+            .send_copy(command(seq))
+            .expect("a send never fails");
+        worst = worst.max(start.elapsed());
+        assert_eq!(reached, receivers, "send {seq}");
+    }
+    worst
+}
+
+#[test]
+fn a_stuck_subscriber_never_blocks_the_command_publisher() {
+    let iso = IsolatedPrefix::new("hfvcpb");
+    {
+        let executor = iso.context().create_node("executor").expect("node");
+        let driver = iso.context().create_node("stuck_driver").expect("node");
+        let publisher = qos::open_arm_command(&executor)
+            .expect("open")
+            .publisher_builder()
+            .create()
+            .expect("publisher");
+
+        let alone = burst(&publisher, 1, 0);
+        let subscriber = qos::open_arm_command(&driver)
+            .expect("open")
+            .subscriber_builder()
+            .create()
+            .expect("subscriber");
+        let stuck = burst(&publisher, SENDS + 1, 1);
+        eprintln!(
+            "worst of {SENDS} ArmCommand sends: {alone:?} with no subscriber, {stuck:?} into a \
+             subscriber that never reads"
+        );
+
+        let mut received = Vec::new();
+        while let Some(sample) = subscriber.receive().expect("receive") {
+            received.push(sample.payload().seq);
+        }
+        assert_eq!(received, vec![2 * SENDS], "only the newest command is kept");
+    }
+}

@@ -1,0 +1,156 @@
+//! The runtime side of the `sg` command: publishing a fixed action (`sg action publish`) and
+//! operator requests to the executor (`sg executor arm|disarm`) over iceoryx2.
+
+use std::time::Duration;
+
+use iceoryx2::port::update_connections::UpdateConnections;
+use sg_ipc::{IpcContext, Shutdown, monotonic_now_ns};
+use sg_msgs::{ExecutorRequest, HfvcAction, RequestKind, qos};
+use thiserror::Error;
+
+/// Why publishing failed.
+#[derive(Debug, Error)]
+pub enum PublishError {
+    /// Setting up iceoryx2 failed.
+    #[error(transparent)]
+    Ipc(#[from] sg_ipc::IpcError),
+    /// The topic could not be opened.
+    #[error(transparent)]
+    Topic(#[from] qos::OpenTopicError),
+    /// The publisher port could not be created (another publisher holds the topic?).
+    #[error("cannot create a publisher on {service}: {reason}")]
+    Publisher {
+        /// The service name.
+        service: &'static str,
+        /// iceoryx2's reason.
+        reason: String,
+    },
+    /// A send failed.
+    #[error("cannot send on {service}: {reason}")]
+    Send {
+        /// The service name.
+        service: &'static str,
+        /// iceoryx2's reason.
+        reason: String,
+    },
+}
+
+/// How `sg action publish` repeats and when it stops.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PublishOptions {
+    /// Re-send a freshly stamped copy (seq + 1) at this rate; `None`: send once and keep the
+    /// sample available to late subscribers (history) until stopped.
+    pub repeat_hz: Option<f64>,
+    /// Stop after this long; `None`: until Ctrl-C or SIGTERM.
+    pub duration: Option<Duration>,
+}
+
+/// What a publishing run did.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct PublishSummary {
+    /// Samples sent.
+    pub sent: u64,
+}
+
+/// Publishes `action` on `sg/plan/action` (seq from 1, stamped with `CLOCK_MONOTONIC` at each
+/// send) until `shutdown` or the duration. While waiting it keeps refreshing its connections so
+/// a subscriber that starts later still gets the newest sample from the topic's history.
+///
+/// # Errors
+///
+/// [`PublishError`] when iceoryx2 refuses the node, the topic, the port or a send.
+pub fn publish_action(
+    ctx: &IpcContext,
+    action: &HfvcAction,
+    options: &PublishOptions,
+    shutdown: &Shutdown,
+) -> Result<PublishSummary, PublishError> {
+    const SERVICE: &str = sg_msgs::services::PLAN_ACTION;
+    let node = ctx.create_node("sg_action_publish")?;
+    let service = qos::open_plan_action(&node)?;
+    let publisher = service
+        .publisher_builder()
+        .create()
+        .map_err(|e| PublishError::Publisher {
+            service: SERVICE,
+            reason: format!("{e:?}"),
+        })?;
+    let start_ns = monotonic_now_ns();
+    let period_ns = options
+        .repeat_hz
+        .filter(|hz| *hz > 0.0)
+        .map(|hz| (1e9 / hz) as u64);
+    let mut next_send_ns = start_ns;
+    let mut sent = 0u64;
+    loop {
+        let now = monotonic_now_ns();
+        if shutdown.requested()
+            || options
+                .duration
+                .is_some_and(|d| now.saturating_sub(start_ns) >= d.as_nanos() as u64)
+        {
+            break;
+        }
+        if sent == 0 || period_ns.is_some_and(|_| now >= next_send_ns) {
+            let mut sample = *action;
+            sent += 1;
+            sample.seq = sent;
+            sample.stamp_ns = now;
+            publisher
+                .send_copy(sample)
+                .map_err(|e| PublishError::Send {
+                    service: SERVICE,
+                    reason: format!("{e:?}"),
+                })?;
+            if let Some(p) = period_ns {
+                next_send_ns = next_send_ns.saturating_add(p).max(now);
+            }
+        } else {
+            // Late subscribers only get the history sample when the publisher updates its
+            // connections (RUNTIME.md §A.2).
+            let _ = publisher.update_connections();
+        }
+        std::thread::sleep(Duration::from_millis(1));
+    }
+    Ok(PublishSummary { sent })
+}
+
+/// Sends one [`ExecutorRequest`] and keeps the publisher alive for `linger` so the executor
+/// picks it up.
+///
+/// # Errors
+///
+/// [`PublishError`] when iceoryx2 refuses the node, the topic, the port or the send.
+pub fn send_executor_request(
+    ctx: &IpcContext,
+    kind: RequestKind,
+    linger: Duration,
+) -> Result<(), PublishError> {
+    const SERVICE: &str = sg_msgs::services::EXECUTOR_REQUEST;
+    let node = ctx.create_node("sg_executor_request")?;
+    let service = qos::open_executor_request(&node)?;
+    let publisher = service
+        .publisher_builder()
+        .create()
+        .map_err(|e| PublishError::Publisher {
+            service: SERVICE,
+            reason: format!("{e:?}"),
+        })?;
+    let request = ExecutorRequest {
+        seq: 1,
+        stamp_ns: monotonic_now_ns(),
+        kind: kind.as_u8(),
+    };
+    publisher
+        .send_copy(request)
+        .map_err(|e| PublishError::Send {
+            service: SERVICE,
+            reason: format!("{e:?}"),
+        })?;
+    let until = monotonic_now_ns().saturating_add(linger.as_nanos() as u64);
+    while monotonic_now_ns() < until {
+        let _ = publisher.update_connections();
+        std::thread::sleep(Duration::from_millis(1));
+    }
+    Ok(())
+}
