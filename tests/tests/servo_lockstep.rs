@@ -246,7 +246,7 @@ fn sff_on_a_slippery_table_slides_the_pivot_corner() {
     );
     let letters = vertex_letters(&ticks, 0);
     eprintln!(
-        "sff on mu 0.25: pivot corner moved {:.2} mm, letters {}",
+        "sff on mu 0.25: pivot corner moved {:.2} mm, sliding in {} ticks",
         corner_moved * 1e3,
         letters.chars().filter(|&c| c != 'f').count()
     );
