@@ -36,6 +36,6 @@ fn run(cli: &Cli) -> Result<(), Box<dyn std::error::Error>> {
     let mut service = ExecutorService::create(&ctx, &setup, cli.service_options())?;
     eprintln!("sg-hfvc-executor: ready");
     let summary = service.run(&shutdown)?;
-    eprintln!("{}", summary_line(&summary));
+    eprintln!("{}", summary_line(&summary, service.faults()));
     Ok(())
 }

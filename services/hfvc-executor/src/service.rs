@@ -22,7 +22,8 @@ use sg_config::RobotSetup;
 use sg_ipc::{Clock, IpcContext, IpcError, LoopStats, MonotonicClock, Shutdown, WindowSummary};
 use sg_msgs::qos::{self, OpenTopicError, Topic};
 use sg_msgs::{
-    ArmCommand, ArmState, ExecutorRequest, ExecutorStatus, FtSample, HfvcAction, RequestKind,
+    ArmCommand, ArmState, ExecutorRequest, ExecutorStatus, FaultCode, FtSample, HfvcAction,
+    RequestKind,
 };
 
 use crate::executor::{ExecutorError, HfvcExecutor, TickInputs};
@@ -173,6 +174,8 @@ pub struct ExecutorService<C: Clock = MonotonicClock> {
     newest_action: Option<HfvcAction>,
     last_answered_seq: Option<u64>,
     answered: u64,
+    /// Faults latched since start, and the last one (for the exit summary).
+    faults: (u64, Option<FaultCode>),
     last_connection_refresh: Option<Instant>,
     // Last: the ports above drop before their node.
     _node: Node<ipc::Service>,
@@ -242,6 +245,7 @@ impl<C: Clock> ExecutorService<C> {
             newest_action: None,
             last_answered_seq: None,
             answered: 0,
+            faults: (0, None),
             last_connection_refresh: None,
             _node: node,
         })
@@ -280,6 +284,11 @@ impl<C: Clock> ExecutorService<C> {
             report.status_published = true;
         }
         Ok(report)
+    }
+
+    /// Faults latched since start, and the last one's code.
+    pub fn faults(&self) -> (u64, Option<FaultCode>) {
+        self.faults
     }
 
     /// Steps until `shutdown` is requested (or `max_ticks` states were answered), sleeping
@@ -444,8 +453,9 @@ impl<C: Clock> ExecutorService<C> {
             action: self.newest_action,
         };
         let out = self.executor.tick(&inputs, now);
-        if out.new_fault.is_some() {
+        if let Some(code) = out.new_fault {
             self.gate.note_fault(start_ns);
+            self.faults = (self.faults.0.saturating_add(1), Some(code));
         }
         if let Some(command) = out.command {
             self.send_command(command)?;
@@ -514,13 +524,17 @@ impl<C: Clock> ExecutorService<C> {
 
 /// One line for stderr at exit: ticks, overruns, period and latency p50/p99/max (µs).
 #[must_use]
-pub fn summary_line(summary: &WindowSummary) -> String {
+pub fn summary_line(summary: &WindowSummary, faults: (u64, Option<FaultCode>)) -> String {
     let us = |ns: u64| ns as f64 / 1_000.0;
+    let last = faults
+        .1
+        .map_or(String::new(), |code| format!(" (last {code:?})"));
     format!(
-        "sg-hfvc-executor: {} ticks, {} overruns, period p50/p99/max {:.1}/{:.1}/{:.1} us, \
-         latency p50/p99/max {:.1}/{:.1}/{:.1} us",
+        "sg-hfvc-executor: {} ticks, {} overruns, {} faults{last}, period p50/p99/max \
+         {:.1}/{:.1}/{:.1} us, latency p50/p99/max {:.1}/{:.1}/{:.1} us",
         summary.ticks,
         summary.overruns,
+        faults.0,
         us(summary.period.p50_ns),
         us(summary.period.p99_ns),
         us(summary.period.max_ns),

@@ -1,7 +1,9 @@
 //! Over real iceoryx2, with the command topic's own QoS (`sg_msgs::qos::open_arm_command`, as
 //! the service opens it): 5,000 `ArmCommand`s at full speed into a subscriber that never reads
 //! neither block nor fail the publisher, and the subscriber then receives only the newest
-//! (RUNTIME §0.2, §A.4). Send times are printed, not asserted (no timing asserts on shared CI).
+//! (RUNTIME §0.2, §A.4). The send times (no subscriber / one that reads every sample / one that
+//! never reads) are printed for docs/BENCHMARKS.md, not asserted (no timing asserts on shared
+//! CI).
 
 use std::time::{Duration, Instant};
 
@@ -23,22 +25,26 @@ fn command(seq: u64) -> ArmCommand {
     }
 }
 
-/// Sends seqs `first..first + SENDS`; returns the worst single send.
+/// Sends seqs `first..first + SENDS`, calling `after_send` after each; returns the send
+/// times' (p99, worst).
 fn burst(
     publisher: &Publisher<ipc::Service, ArmCommand, ()>,
     first: u64,
     receivers: usize,
-) -> Duration {
-    let mut worst = Duration::ZERO;
+    mut after_send: impl FnMut(),
+) -> (Duration, Duration) {
+    let mut times = Vec::with_capacity(SENDS as usize);
     for seq in first..first + SENDS {
         let start = Instant::now();
         let reached = publisher
             .send_copy(command(seq))
             .expect("a send never fails");
-        worst = worst.max(start.elapsed());
+        times.push(start.elapsed());
         assert_eq!(reached, receivers, "send {seq}");
+        after_send();
     }
-    worst
+    times.sort_unstable();
+    (times[times.len() * 99 / 100], times[times.len() - 1])
 }
 
 #[test]
@@ -53,22 +59,31 @@ fn a_stuck_subscriber_never_blocks_the_command_publisher() {
             .create()
             .expect("publisher");
 
-        let alone = burst(&publisher, 1, 0);
+        let alone = burst(&publisher, 1, 0, || {});
         let subscriber = qos::open_arm_command(&driver)
             .expect("open")
             .subscriber_builder()
             .create()
             .expect("subscriber");
-        let stuck = burst(&publisher, SENDS + 1, 1);
+        let mut read = 0u64;
+        let reading = burst(&publisher, SENDS + 1, 1, || {
+            while let Ok(Some(_)) = subscriber.receive() {
+                read += 1;
+            }
+        });
+        assert_eq!(read, SENDS, "a reading subscriber gets every command");
+        let stuck = burst(&publisher, 2 * SENDS + 1, 1, || {});
         eprintln!(
-            "worst of {SENDS} ArmCommand sends: {alone:?} with no subscriber, {stuck:?} into a \
-             subscriber that never reads"
+            "ArmCommand send time over {SENDS} sends, p99 / worst: {:?} / {:?} with no \
+             subscriber, {:?} / {:?} into a subscriber that reads each one, {:?} / {:?} into a \
+             subscriber that never reads",
+            alone.0, alone.1, reading.0, reading.1, stuck.0, stuck.1
         );
 
         let mut received = Vec::new();
         while let Some(sample) = subscriber.receive().expect("receive") {
             received.push(sample.payload().seq);
         }
-        assert_eq!(received, vec![2 * SENDS], "only the newest command is kept");
+        assert_eq!(received, vec![3 * SENDS], "only the newest command is kept");
     }
 }

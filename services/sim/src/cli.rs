@@ -138,6 +138,13 @@ pub fn describe(summary: &RunSummary) -> String {
         "stopped at tick {} (rejected commands {}, stale answers {}, failed solves {}, idle ticks {})",
         summary.last_tick, c.rejected_commands, c.stale_answers, c.failed_solves, c.idle_ticks
     );
+    let (a, b) = (summary.object_start, summary.object_end);
+    line.push_str(&format!(
+        "; object moved ({:+.2}, {:+.2}) mm and turned {:+.2}°",
+        (b[0] - a[0]) * 1e3,
+        (b[1] - a[1]) * 1e3,
+        (b[2] - a[2]).to_degrees()
+    ));
     if let Some(stats) = &summary.loop_stats {
         let us = |ns: u64| ns as f64 / 1e3;
         line.push_str(&format!(

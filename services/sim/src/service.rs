@@ -172,6 +172,10 @@ pub struct RunSummary {
     pub counters: ServiceCounters,
     /// Real time: loop period and overruns over the run.
     pub loop_stats: Option<WindowSummary>,
+    /// Object pose `world_from_object` `[x_m, y_m, theta_rad]` at tick 0.
+    pub object_start: [f64; 3],
+    /// Object pose at the last tick.
+    pub object_end: [f64; 3],
 }
 
 /// The simulator process: a [`Simulator`] behind the driver's iceoryx2 ports.
@@ -195,6 +199,7 @@ pub struct SimService {
     failure_logged: bool,
     trace: Option<TraceWriter>,
     stats: LoopStats,
+    object_start: [f64; 3],
     // Dropped last: the ports above belong to it.
     _node: Node<ipc::Service>,
 }
@@ -244,6 +249,7 @@ impl SimService {
             .create()
             .map_err(|e| port_error("sg/arm/command subscriber")(format!("{e:?}")))?;
         let start_ns = monotonic_now_ns();
+        let object_start = crate::truth::plane_pose(&sim.report().world_from_object);
         let mut service = Self {
             ft_publisher,
             state_publisher,
@@ -262,6 +268,7 @@ impl SimService {
             failure_logged: false,
             trace,
             stats: LoopStats::new(),
+            object_start,
             _node: node,
         };
         service.publish()?;
@@ -362,6 +369,8 @@ impl SimService {
             last_tick: self.sim.tick(),
             counters: self.counters,
             loop_stats: (self.pacing == Pacing::Realtime).then(|| self.stats.run_summary()),
+            object_start: self.object_start,
+            object_end: crate::truth::plane_pose(&self.sim.report().world_from_object),
         })
     }
 
