@@ -64,7 +64,7 @@ pub use executor::{
     RequestKind,
 };
 pub use mode::{MAX_MODE_LEN, ModeLetter};
-pub use planner::HfvcAction;
+pub use planner::{HfvcAction, PlanStatus, PlannerStatus};
 pub use pose::ObjectEstimate;
 pub use sim::{
     ContactBody, MAX_TRUTH_CONTACTS, ObjectFeature, SimTruth, SolverStatus, TruthContact,

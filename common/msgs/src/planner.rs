@@ -110,3 +110,80 @@ impl HfvcAction {
         Ok(())
     }
 }
+
+crate::code_enum! {
+    /// What the planner did on its last cycle ([`PlannerStatus::status`]). 0 is not a code.
+    pub enum PlanStatus {
+        /// Started, waiting for the first object estimate.
+        Waiting = 1,
+        /// An action for the current stage was published this cycle.
+        Planned = 2,
+        /// Algorithm 1 found no feasible mode for the current stage (the executor will hold).
+        NoFeasibleMode = 3,
+        /// The scene built from the estimate is unusable (no contacts, invalid geometry).
+        BadScene = 4,
+        /// Every stage's end condition was met: the task is done.
+        Done = 5,
+        /// The task failed (a stage timed out, or planning failed for too long).
+        Failed = 6,
+    }
+}
+
+/// Planner health on `sg/plan/status`: one sample per planning cycle.
+#[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend)]
+#[repr(C)]
+#[type_name("sg.PlannerStatus.v1")]
+pub struct PlannerStatus {
+    /// Publisher sequence number, +1 per sample.
+    pub seq: u64,
+    /// Time of the cycle's end, `CLOCK_MONOTONIC` nanoseconds.
+    pub stamp_ns: u64,
+    /// `seq` of the [`crate::ObjectEstimate`] the cycle planned from (0 when none yet).
+    pub based_on_estimate_seq: u64,
+    /// `seq` of the action published this cycle (0 when none).
+    pub action_seq: u64,
+    /// Wall time the cycle's planning took, nanoseconds.
+    pub plan_time_ns: u64,
+    /// Ψ of the published action (0 when none).
+    pub psi: f64,
+    /// Current stage index (`stage_count` once done).
+    pub stage: u32,
+    /// Number of stages of the task.
+    pub stage_count: u32,
+    /// Stages whose end condition was met.
+    pub stages_completed: u32,
+    /// Mode letters of the published action (see [`crate::mode`]); bytes past `mode_len` are
+    /// zero.
+    pub mode: [u8; MAX_MODE_LEN],
+    /// Number of used letters in `mode`, `0..=16` (0 when no action).
+    pub mode_len: u8,
+    /// A [`PlanStatus`] code, read it with [`PlannerStatus::status`].
+    pub status: u8,
+}
+
+impl PlannerStatus {
+    /// The status, or `InvalidCode` if the byte is not a [`PlanStatus`].
+    pub fn status(&self) -> Result<PlanStatus, MsgError> {
+        check::code("status", self.status)
+    }
+
+    /// The mode as a string (empty when none).
+    pub fn mode_str(&self) -> &str {
+        mode::as_str(&self.mode, self.mode_len)
+    }
+
+    /// Checks the status code, the mode, `psi` finite and ≥ 0, and
+    /// `stages_completed <= stage_count`.
+    pub fn validate(&self) -> Result<(), MsgError> {
+        self.status()?;
+        mode::check("mode", &self.mode, self.mode_len, true)?;
+        check::finite("psi", &[self.psi])?;
+        check::non_negative("psi", &[self.psi])?;
+        if self.stages_completed > self.stage_count {
+            return Err(MsgError::NotPositive {
+                field: "stage_count - stages_completed",
+            });
+        }
+        Ok(())
+    }
+}

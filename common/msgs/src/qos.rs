@@ -24,7 +24,7 @@ use iceoryx2::service::service_name::ServiceNameError;
 
 use crate::{
     ArmCommand, ArmState, ExecutorRequest, ExecutorStatus, FtSample, HfvcAction, ObjectEstimate,
-    SimTruth, services,
+    PlannerStatus, SimTruth, services,
 };
 
 /// Subscriber buffer capacity of every topic: only the newest sample is kept.
@@ -86,6 +86,11 @@ impl Topic for ExecutorRequest {
     /// executor, recorder.
     const MAX_SUBSCRIBERS: usize = 2;
 }
+impl Topic for PlannerStatus {
+    const SERVICE: &'static str = services::PLAN_STATUS;
+    /// launcher, recorder, viewer, spare.
+    const MAX_SUBSCRIBERS: usize = 4;
+}
 impl Topic for SimTruth {
     const SERVICE: &'static str = services::SIM_TRUTH;
     /// tests, recorder, viewer, spare.
@@ -135,6 +140,12 @@ pub fn executor_status<S: Service>(
 pub fn executor_request<S: Service>(
     b: TopicBuilder<ExecutorRequest, S>,
 ) -> TopicBuilder<ExecutorRequest, S> {
+    latest_value(b)
+}
+/// QoS of `sg/plan/status`.
+pub fn plan_status<S: Service>(
+    b: TopicBuilder<PlannerStatus, S>,
+) -> TopicBuilder<PlannerStatus, S> {
     latest_value(b)
 }
 /// QoS of `sg/sim/truth`.
@@ -224,5 +235,11 @@ pub fn open_executor_request<S: Service>(
 pub fn open_sim_truth<S: Service>(
     node: &Node<S>,
 ) -> Result<TopicPort<SimTruth, S>, OpenTopicError> {
+    open(node)
+}
+/// Opens `sg/plan/status`.
+pub fn open_plan_status<S: Service>(
+    node: &Node<S>,
+) -> Result<TopicPort<PlannerStatus, S>, OpenTopicError> {
     open(node)
 }

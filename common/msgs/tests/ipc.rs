@@ -12,7 +12,7 @@ use iceoryx2::prelude::*;
 use sg_msgs::qos::{self, Topic};
 use sg_msgs::{
     ArmCommand, ArmState, ExecutorRequest, ExecutorStatus, FtSample, HfvcAction, ObjectEstimate,
-    SimTruth, services,
+    PlannerStatus, SimTruth, services,
 };
 
 #[test]
@@ -125,6 +125,7 @@ fn every_topic_has_its_type_name_and_latest_value_qos() {
     assert_service::<ExecutorStatus>(&node, "sg.ExecutorStatus.v2");
     assert_service::<ExecutorRequest>(&node, "sg.ExecutorRequest.v1");
     assert_service::<SimTruth>(&node, "sg.SimTruth.v1");
+    assert_service::<PlannerStatus>(&node, "sg.PlannerStatus.v1");
     assert_eq!(
         <ArmState as Topic>::MAX_PUBLISHERS,
         1,
@@ -139,6 +140,7 @@ fn every_topic_has_its_type_name_and_latest_value_qos() {
             "sg/arm/command",
             "sg/object/estimate",
             "sg/plan/action",
+            "sg/plan/status",
             "sg/executor/status",
             "sg/executor/request",
             "sg/sim/truth"

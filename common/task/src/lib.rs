@@ -1,0 +1,1 @@
+//! Tasks and scene building (work in progress).

@@ -1,0 +1,1 @@
+//! The mode planner (work in progress).
