@@ -459,8 +459,9 @@ pub enum Driver {
 pub struct Process {
     /// The driver, `"sim"` or `"ur5e"` (required).
     pub driver: Driver,
-    /// The task (scene) file the planner runs, e.g. a `config/scenes/*.json`; a relative path is
-    /// relative to the setup file's directory (path, required).
+    /// The task file the planner and the pose estimator run, a `config/tasks/*.toml` (sg-task's
+    /// `Task`: geometry, friction and stages); a relative path is relative to the setup file's
+    /// directory (path, required).
     pub task_file: PathBuf,
     /// Simulator world file (`config/worlds/*.toml`); required when `driver = "sim"`, rejected
     /// otherwise; a relative path is relative to the setup file's directory (path, default:

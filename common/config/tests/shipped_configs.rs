@@ -1,6 +1,7 @@
-//! Every `*.toml` under the workspace's `config/` parses and validates as the kind the crate's
-//! rule gives it (the `kind` field, else `worlds/` = world, else setup), and every simulator
-//! setup's world loads with a time step equal to its servo period.
+//! Every `*.toml` under the workspace's `config/` (but the task files of `config/tasks/`, which
+//! sg-task checks) parses and validates as the kind the crate's rule gives it (the `kind`
+//! field, else `worlds/` = world, else setup), and every simulator setup's world loads with a
+//! time step equal to its servo period.
 
 use std::path::{Path, PathBuf};
 
@@ -31,6 +32,10 @@ fn every_toml_file_under_config_parses_and_validates() {
     for path in &files {
         // iceoryx2 owns this file name (it auto-loads it); it is not an sg-config file.
         if path.file_name().is_some_and(|n| n == "iceoryx2.toml") {
+            continue;
+        }
+        // Task files are sg-task's (common/task/tests/shipped_files.rs loads every one).
+        if path.parent().is_some_and(|d| d.ends_with("tasks")) {
             continue;
         }
         match load_any(path).unwrap_or_else(|e| panic!("{}: {e}", path.display())) {
@@ -69,7 +74,7 @@ fn finger_block_setup_matches_the_paper_fig7_block() {
         setup
             .process
             .task_file
-            .ends_with("scenes/finger_block_sff.json")
+            .ends_with("tasks/finger-block-pivot.toml")
     );
     let world = setup
         .load_world()

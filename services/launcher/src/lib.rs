@@ -8,6 +8,7 @@
 pub mod action;
 pub mod chart;
 pub mod cone_plot;
+pub mod launch;
 pub mod mode_arg;
 pub mod modes;
 pub mod named;

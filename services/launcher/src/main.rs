@@ -33,6 +33,9 @@ enum Command {
         #[command(subcommand)]
         command: ExecutorCommand,
     },
+    /// Runtime: start and supervise the process set of a robot setup (driver or simulator,
+    /// pose estimator, executor, planner); Ctrl-C stops it in order.
+    Launch(sg_launcher::launch::LaunchArgs),
     /// Enumerate the contact modes of a scene with their cones and Φ_g (JSON on stdout).
     Modes {
         /// Scene file (JSON).
@@ -323,6 +326,7 @@ fn run(cli: Cli) -> Result<String, String> {
     match cli.command {
         Command::Action { command } => run_action(command),
         Command::Executor { command } => run_executor(command),
+        Command::Launch(args) => sg_launcher::launch::run(&args),
         Command::Plot { scene, mode, svg } => {
             let request = sg_launcher::cone_plot::PlotRequest { mode, svg };
             sg_launcher::cone_plot::run(&scene, &request).map_err(|e| e.to_string())

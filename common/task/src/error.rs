@@ -1,0 +1,144 @@
+//! [`TaskError`]: everything that can go wrong while reading, parsing or validating a task file.
+
+use std::path::{Path, PathBuf};
+
+/// The path used in errors for text that did not come from a file.
+pub const IN_MEMORY_PATH: &str = "<string>";
+
+/// Why a task file or string could not be turned into a valid [`crate::Task`].
+///
+/// Parse errors name the file, the 1-based line and column and (when serde knows it) the dotted
+/// path of the field; validation errors name the dotted field path (`stages[1].goal`,
+/// `object.vertices_m[2]`) and the offending value.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum TaskError {
+    /// The file could not be read.
+    #[error("cannot read {}: {source}", path.display())]
+    Io {
+        /// The file that was being read.
+        path: PathBuf,
+        /// The underlying I/O error.
+        source: std::io::Error,
+    },
+    /// The text is not valid TOML, or does not match the schema (unknown field, wrong type,
+    /// missing required field, wrong `kind`).
+    #[error("{}:{}:{}: {field}: {message}", path.display(), display_pos(*line), display_pos(*column))]
+    Parse {
+        /// The file being parsed ([`IN_MEMORY_PATH`] for text parsed from memory).
+        path: PathBuf,
+        /// 1-based line of the error, when the TOML parser reports a position.
+        line: Option<usize>,
+        /// 1-based column (in characters) of the error, when the parser reports a position.
+        column: Option<usize>,
+        /// Dotted path of the field where parsing failed (`.` for the top level).
+        field: String,
+        /// The parser's message, e.g. "unknown field `goall`, expected one of …".
+        message: String,
+    },
+    /// The file parsed but a value breaks a rule.
+    #[error("{}: invalid `{field}` = {value}: {reason}", path.display())]
+    Invalid {
+        /// The file ([`IN_MEMORY_PATH`] for text parsed from memory).
+        path: PathBuf,
+        /// Dotted path of the offending field, e.g. `stages[0].replan_period_s`.
+        field: String,
+        /// The offending value, formatted for humans.
+        value: String,
+        /// The rule that the value breaks, in lower case.
+        reason: String,
+    },
+}
+
+/// A rule broken by one field, before the file it came from is known ([`TaskError::Invalid`]
+/// without the path).
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub(crate) struct Invalid {
+    pub(crate) field: String,
+    pub(crate) value: String,
+    pub(crate) reason: String,
+}
+
+impl Invalid {
+    pub(crate) fn new(
+        field: impl Into<String>,
+        value: impl std::fmt::Display,
+        reason: impl Into<String>,
+    ) -> Self {
+        Self {
+            field: field.into(),
+            value: value.to_string(),
+            reason: reason.into(),
+        }
+    }
+
+    pub(crate) fn in_file(self, path: &Path) -> TaskError {
+        TaskError::Invalid {
+            path: path.to_path_buf(),
+            field: self.field,
+            value: self.value,
+            reason: self.reason,
+        }
+    }
+}
+
+fn display_pos(pos: Option<usize>) -> String {
+    pos.map_or_else(|| "?".to_owned(), |p| p.to_string())
+}
+
+impl TaskError {
+    /// Converts a deserialization error on `text` (read from `path`) into [`TaskError::Parse`],
+    /// turning the byte span into a 1-based line and column.
+    pub(crate) fn from_toml(path: &Path, text: &str, field: String, err: &toml::de::Error) -> Self {
+        let (line, column) = match err.span() {
+            Some(span) => {
+                let (l, c) = line_column(text, span.start);
+                (Some(l), Some(c))
+            }
+            None => (None, None),
+        };
+        Self::Parse {
+            path: path.to_path_buf(),
+            line,
+            column,
+            field,
+            message: err.message().trim_end().to_owned(),
+        }
+    }
+
+    /// The dotted field path of a parse or validation error (`None` for I/O errors).
+    pub fn field(&self) -> Option<&str> {
+        match self {
+            Self::Io { .. } => None,
+            Self::Parse { field, .. } | Self::Invalid { field, .. } => Some(field),
+        }
+    }
+}
+
+/// 1-based line and column (in characters) of byte offset `offset` in `text`.
+fn line_column(text: &str, offset: usize) -> (usize, usize) {
+    let offset = offset.min(text.len());
+    let offset = (0..=offset)
+        .rev()
+        .find(|&o| text.is_char_boundary(o))
+        .unwrap_or(0);
+    let before = &text[..offset];
+    let line = before.matches('\n').count() + 1;
+    let line_start = before.rfind('\n').map_or(0, |i| i + 1);
+    let column = text[line_start..offset].chars().count() + 1;
+    (line, column)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::line_column;
+
+    #[test]
+    fn line_column_is_one_based() {
+        let text = "a = 1\nbé = 2\n";
+        assert_eq!(line_column(text, 0), (1, 1));
+        assert_eq!(line_column(text, 6), (2, 1));
+        assert_eq!(line_column(text, 10), (2, 4));
+        assert_eq!(line_column(text, 1000), (3, 1));
+    }
+}

@@ -1,0 +1,68 @@
+//! `sg-mode-planner --setup SETUP.toml [--task TASK.toml] [--iceoryx2-prefix P]
+//! [--plan-delay-ms N] [--poll-interval-us N] [--verbose]`: the mode planner process.
+//! Everything but argument handling lives in the library (`PlannerService`).
+
+use std::process::ExitCode;
+
+use clap::Parser;
+use sg_ipc::{IpcContext, Shutdown};
+use sg_mode_planner::cli::Cli;
+use sg_mode_planner::service::PlannerService;
+
+fn main() -> ExitCode {
+    match run(&Cli::parse()) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            let mut message = format!("sg-mode-planner: error: {e}");
+            let mut source = e.source();
+            while let Some(s) = source {
+                message.push_str(&format!(": {s}"));
+                source = s.source();
+            }
+            eprintln!("{message}");
+            ExitCode::FAILURE
+        }
+    }
+}
+
+fn run(cli: &Cli) -> Result<(), Box<dyn std::error::Error>> {
+    let setup = sg_config::load_robot_setup(&cli.setup)?;
+    let task_path = cli.task.as_ref().unwrap_or(&setup.process.task_file);
+    let task = sg_task::load_task(task_path)?;
+    let horizon_s = setup.timeouts.action_valid_for_s;
+    for stage in task
+        .stages
+        .iter()
+        .filter(|s| s.replan_period_s >= horizon_s)
+    {
+        eprintln!(
+            "sg-mode-planner: warning: stage {} replans every {} s, not within the action \
+             horizon of {horizon_s} s: the executor will hold between plans",
+            stage.name, stage.replan_period_s
+        );
+    }
+    let ctx = IpcContext::resolve(
+        cli.iceoryx2_prefix.as_deref(),
+        setup.process.iceoryx2_prefix.as_deref(),
+    )?;
+    ctx.cleanup_dead_nodes();
+    let shutdown = Shutdown::install()?;
+    let mut service = PlannerService::create(&ctx, &setup, task, cli.service_options())?;
+    eprintln!(
+        "sg-mode-planner: ready ({}, {} stages)",
+        task_path.display(),
+        service.planner().task().stages.len()
+    );
+    let c = service.run(&shutdown)?;
+    eprintln!(
+        "sg-mode-planner: {} estimates ({} invalid), {} cycles, {} actions, {} without a mode, \
+         longest cycle {:.1} ms",
+        c.estimates,
+        c.invalid_estimates,
+        c.cycles,
+        c.actions,
+        c.failed_plans,
+        c.max_plan_time_ns as f64 / 1e6
+    );
+    Ok(())
+}

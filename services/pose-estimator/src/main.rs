@@ -1,0 +1,59 @@
+//! `sg-pose-estimator --setup SETUP.toml [--task TASK.toml] [--iceoryx2-prefix P]
+//! [--measurement-topic NAME [--measurement-gain K]] [--priority P] [--poll-interval-us N]`: the pose
+//! estimator process. Everything but argument handling lives in the library.
+
+use std::process::ExitCode;
+
+use clap::Parser;
+use sg_geometry::TaskPlane;
+use sg_ipc::{IpcContext, Shutdown};
+use sg_pose_estimator::cli::Cli;
+use sg_pose_estimator::fusion::Blend;
+use sg_pose_estimator::service::summary_line;
+use sg_pose_estimator::task_model::TaskModel;
+use sg_pose_estimator::{Estimator, EstimatorService, EstimatorSettings};
+
+fn main() -> ExitCode {
+    match run(&Cli::parse()) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            let mut message = format!("sg-pose-estimator: error: {e}");
+            let mut source = e.source();
+            while let Some(s) = source {
+                message.push_str(&format!(": {s}"));
+                source = s.source();
+            }
+            eprintln!("{message}");
+            ExitCode::FAILURE
+        }
+    }
+}
+
+fn run(cli: &Cli) -> Result<(), Box<dyn std::error::Error>> {
+    let setup = sg_config::load_robot_setup(&cli.setup)?;
+    let task_path = cli.task.clone().unwrap_or(setup.process.task_file.clone());
+    let task = sg_task::load_task(&task_path)?;
+    let plane = TaskPlane::from_axes(
+        setup.task_plane.origin_in_base_m,
+        setup.task_plane.x_axis_in_base,
+        setup.task_plane.y_axis_in_base,
+    )?;
+    let settings = EstimatorSettings {
+        blend: Blend::new(cli.measurement_gain)?,
+        priority: cli.priority.into(),
+        ..EstimatorSettings::default()
+    };
+    let fusion = cli.measurement_topic.is_some();
+    let estimator = Estimator::new(TaskModel::new(task), plane, settings, fusion)?;
+    let ctx = IpcContext::resolve(
+        cli.iceoryx2_prefix.as_deref(),
+        setup.process.iceoryx2_prefix.as_deref(),
+    )?;
+    ctx.cleanup_dead_nodes();
+    let shutdown = Shutdown::install()?;
+    let mut service = EstimatorService::create(&ctx, estimator, cli.service_options())?;
+    eprintln!("sg-pose-estimator: ready");
+    let counters = service.run(&shutdown)?;
+    eprintln!("{}", summary_line(&counters));
+    Ok(())
+}

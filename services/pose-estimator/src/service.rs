@@ -1,0 +1,375 @@
+//! [`EstimatorService`]: the estimator's iceoryx2 ports around [`Estimator`] (ARCHITECTURE.md
+//! §3).
+//!
+//! Subscribes `sg/arm/state` and `sg/plan/action` (and, when configured, an external pose
+//! measurement topic carrying `ObjectEstimate`s); publishes `sg/object/estimate`, all with the
+//! shared latest-value QoS (`sg_msgs::qos`), so the estimator never blocks anyone and never
+//! waits on the planner. [`EstimatorService::step`] polls once (actions and measurements first,
+//! so a mode that arrived with a state applies to its motion) and answers a new arm state with
+//! one estimate; [`EstimatorService::run`] repeats it, sleeping [`ServiceOptions::poll_interval`]
+//! and refreshing the publisher's connections while idle.
+
+use std::time::{Duration, Instant};
+
+use iceoryx2::node::Node;
+use iceoryx2::port::publisher::{Publisher, PublisherCreateError};
+use iceoryx2::port::subscriber::{Subscriber, SubscriberCreateError};
+use iceoryx2::port::update_connections::UpdateConnections;
+use iceoryx2::port::{ReceiveError, SendError};
+use iceoryx2::prelude::ServiceName;
+use iceoryx2::service::builder::publish_subscribe::PublishSubscribeOpenOrCreateError;
+use iceoryx2::service::ipc;
+use iceoryx2::service::port_factory::publish_subscribe::PortFactory;
+use sg_ipc::{IpcContext, IpcError, Shutdown};
+use sg_msgs::qos::{self, OpenTopicError, Topic};
+use sg_msgs::{ArmState, HfvcAction, ObjectEstimate, services};
+
+use crate::estimator::{ActionOutcome, Counters, Estimator, Skip, Update};
+use crate::model::SceneModel;
+
+/// Name of the estimator's iceoryx2 node.
+pub const NODE_NAME: &str = "sg-pose-estimator";
+/// How often the publisher refreshes its connections while idle (a late subscriber then gets
+/// the history sample).
+const CONNECTION_REFRESH: Duration = Duration::from_millis(10);
+
+/// How the service runs.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct ServiceOptions {
+    /// Sleep between polls that found no new state (default 150 µs; zero spins).
+    pub poll_interval: Duration,
+    /// Service name of an external object pose measurement (`ObjectEstimate` payload), fused
+    /// when set (default: none).
+    pub measurement_topic: Option<String>,
+    /// Print a line on stderr when the active mode or stage changes (default: true).
+    pub log_modes: bool,
+}
+
+impl Default for ServiceOptions {
+    fn default() -> Self {
+        Self {
+            poll_interval: Duration::from_micros(150),
+            measurement_topic: None,
+            log_modes: true,
+        }
+    }
+}
+
+/// Why the service could not be created.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum CreateError {
+    /// The node could not be created.
+    #[error(transparent)]
+    Ipc(#[from] IpcError),
+    /// A topic could not be opened.
+    #[error(transparent)]
+    Topic(#[from] OpenTopicError),
+    /// The measurement topic's name is invalid or is the estimator's own output.
+    #[error("invalid measurement topic {0:?}")]
+    MeasurementName(String),
+    /// The measurement topic could not be opened.
+    #[error("cannot open the measurement topic {name:?}: {source}")]
+    MeasurementTopic {
+        /// The name.
+        name: String,
+        /// iceoryx2's reason.
+        #[source]
+        source: PublishSubscribeOpenOrCreateError,
+    },
+    /// A publisher could not be created (a second estimator holds the single slot?).
+    #[error("cannot create the publisher of {topic}: {source}")]
+    Publisher {
+        /// Service name.
+        topic: &'static str,
+        /// iceoryx2's reason.
+        #[source]
+        source: PublisherCreateError,
+    },
+    /// A subscriber could not be created.
+    #[error("cannot create the subscriber of {topic}: {source}")]
+    Subscriber {
+        /// Service name.
+        topic: String,
+        /// iceoryx2's reason.
+        #[source]
+        source: SubscriberCreateError,
+    },
+}
+
+/// Why a step failed.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[non_exhaustive]
+pub enum StepError {
+    /// Receiving from a topic failed.
+    #[error("cannot receive from {topic}: {source}")]
+    Receive {
+        /// Service name.
+        topic: String,
+        /// iceoryx2's reason.
+        #[source]
+        source: ReceiveError,
+    },
+    /// Sending the estimate failed.
+    #[error("cannot send on {}: {source}", services::OBJECT_ESTIMATE)]
+    Send {
+        /// iceoryx2's reason.
+        #[source]
+        source: SendError,
+    },
+}
+
+/// What one [`EstimatorService::step`] did.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct StepReport {
+    /// The estimate published for a new arm state, with how it was made.
+    pub published: Option<Update>,
+    /// A new arm state that was skipped, and why.
+    pub skipped: Option<Skip>,
+    /// Whether a new action became active.
+    pub new_action: bool,
+}
+
+type Sub<T> = Subscriber<ipc::Service, T, ()>;
+type Pub<T> = Publisher<ipc::Service, T, ()>;
+
+/// The estimator process minus `main` (module docs).
+#[derive(Debug)]
+pub struct EstimatorService<M> {
+    arm_sub: Sub<ArmState>,
+    action_sub: Sub<HfvcAction>,
+    measurement: Option<(String, Sub<ObjectEstimate>)>,
+    estimate_pub: Pub<ObjectEstimate>,
+    estimator: Estimator<M>,
+    options: ServiceOptions,
+    last_offered: Option<(u64, u64)>,
+    logged: Option<(String, u32)>,
+    skip_logged: bool,
+    last_refresh: Option<Instant>,
+    // Last: the ports above drop before their node.
+    _measurement_port: Option<PortFactory<ipc::Service, ObjectEstimate, ()>>,
+    _node: Node<ipc::Service>,
+}
+
+impl<M: SceneModel> EstimatorService<M> {
+    /// The service on `ctx` around `estimator` (build it with fusion on when
+    /// `options.measurement_topic` is set).
+    ///
+    /// # Errors
+    /// [`CreateError`] when the node, a topic or a port cannot be created.
+    pub fn create(
+        ctx: &IpcContext,
+        estimator: Estimator<M>,
+        options: ServiceOptions,
+    ) -> Result<Self, CreateError> {
+        let node = ctx.create_node(NODE_NAME)?;
+        let arm_sub = subscriber(&qos::open_arm_state(&node)?, ArmState::SERVICE)?;
+        let action_sub = subscriber(&qos::open_plan_action(&node)?, HfvcAction::SERVICE)?;
+        let (measurement, measurement_port) = match &options.measurement_topic {
+            Some(name) => {
+                let port = open_measurement(&node, name)?;
+                let sub = subscriber(&port, name)?;
+                (Some((name.clone(), sub)), Some(port))
+            }
+            None => (None, None),
+        };
+        let estimate_pub = qos::open_object_estimate(&node)?
+            .publisher_builder()
+            .create()
+            .map_err(|source| CreateError::Publisher {
+                topic: ObjectEstimate::SERVICE,
+                source,
+            })?;
+        Ok(Self {
+            arm_sub,
+            action_sub,
+            measurement,
+            estimate_pub,
+            estimator,
+            options,
+            last_offered: None,
+            logged: None,
+            skip_logged: false,
+            last_refresh: None,
+            _measurement_port: measurement_port,
+            _node: node,
+        })
+    }
+
+    /// The estimator inside.
+    pub fn estimator(&self) -> &Estimator<M> {
+        &self.estimator
+    }
+
+    /// The counters.
+    pub fn counters(&self) -> &Counters {
+        self.estimator.counters()
+    }
+
+    /// Polls every subscriber once; a new arm state gets one estimate. Never blocks.
+    ///
+    /// # Errors
+    /// [`StepError`] when iceoryx2 fails to receive or send (bad payloads are counted, not
+    /// errors).
+    pub fn step(&mut self) -> Result<StepReport, StepError> {
+        let mut report = StepReport::default();
+        if let Some(action) = newest(&self.action_sub, HfvcAction::SERVICE)? {
+            report.new_action = self.estimator.offer_action(&action) == Ok(ActionOutcome::Accepted);
+            if report.new_action {
+                self.log_mode();
+            }
+        }
+        if let Some((name, sub)) = &self.measurement
+            && let Some(measurement) = newest(sub, name)?
+        {
+            // A refused measurement is counted by the estimator.
+            let _ = self.estimator.offer_measurement(&measurement);
+        }
+        let Some(arm) = newest(&self.arm_sub, ArmState::SERVICE)? else {
+            return Ok(report);
+        };
+        let id = (arm.seq, arm.stamp_ns);
+        if self.last_offered == Some(id) {
+            return Ok(report);
+        }
+        self.last_offered = Some(id);
+        match self.estimator.update(&arm) {
+            Ok(update) => {
+                self.estimate_pub
+                    .send_copy(update.estimate)
+                    .map_err(|source| StepError::Send { source })?;
+                report.published = Some(update);
+            }
+            Err(skip) => {
+                if !self.skip_logged {
+                    self.skip_logged = true;
+                    eprintln!("sg-pose-estimator: skipped an arm state: {skip} (logged once)");
+                }
+                report.skipped = Some(skip);
+            }
+        }
+        Ok(report)
+    }
+
+    /// Steps until `shutdown` is requested; returns the counters.
+    ///
+    /// # Errors
+    /// The first [`StepError`].
+    pub fn run(&mut self, shutdown: &Shutdown) -> Result<Counters, StepError> {
+        while !shutdown.requested() {
+            let report = self.step()?;
+            if report.published.is_none() && report.skipped.is_none() {
+                self.idle_wait();
+            }
+        }
+        Ok(*self.estimator.counters())
+    }
+
+    /// Refreshes the publisher's connections (a late subscriber gets the history sample).
+    pub fn update_connections(&self) {
+        // A failed refresh is retried on the next send or refresh.
+        let _ = self.estimate_pub.update_connections();
+    }
+
+    fn idle_wait(&mut self) {
+        if self
+            .last_refresh
+            .is_none_or(|at| at.elapsed() >= CONNECTION_REFRESH)
+        {
+            self.update_connections();
+            self.last_refresh = Some(Instant::now());
+        }
+        if self.options.poll_interval.is_zero() {
+            std::hint::spin_loop();
+        } else {
+            std::thread::sleep(self.options.poll_interval);
+        }
+    }
+
+    fn log_mode(&mut self) {
+        let Some(active) = self.estimator.active() else {
+            return;
+        };
+        let now = (active.mode.to_string(), active.stage);
+        if self.options.log_modes && self.logged.as_ref() != Some(&now) {
+            eprintln!(
+                "sg-pose-estimator: mode {} stage {} (action {})",
+                now.0, now.1, active.action_seq
+            );
+        }
+        self.logged = Some(now);
+    }
+}
+
+/// One line for stderr at exit.
+#[must_use]
+pub fn summary_line(counters: &Counters) -> String {
+    use crate::MotionRule;
+    format!(
+        "sg-pose-estimator: {} estimates published, {} skipped inputs ({} invalid, {} driver \
+         fault, {} stale), {} actions, {} measurements fused; sub-steps kinematic {}, no mode {}, \
+         held {}, carried {}, untouched {}",
+        counters.estimates,
+        counters.skipped(),
+        counters.skipped_invalid,
+        counters.skipped_fault,
+        counters.skipped_stale,
+        counters.actions,
+        counters.measurements,
+        counters.substeps(MotionRule::Kinematic),
+        counters.substeps(MotionRule::NoMode),
+        counters.substeps(MotionRule::HeldByEnvironment),
+        counters.substeps(MotionRule::CarriedByHand),
+        counters.substeps(MotionRule::Untouched),
+    )
+}
+
+/// Opens the measurement topic `name` with the latest-value QoS of `ObjectEstimate`.
+fn open_measurement(
+    node: &Node<ipc::Service>,
+    name: &str,
+) -> Result<PortFactory<ipc::Service, ObjectEstimate, ()>, CreateError> {
+    if name == services::OBJECT_ESTIMATE {
+        return Err(CreateError::MeasurementName(name.to_owned()));
+    }
+    let service_name =
+        ServiceName::new(name).map_err(|_| CreateError::MeasurementName(name.to_owned()))?;
+    qos::latest_value(
+        node.service_builder(&service_name)
+            .publish_subscribe::<ObjectEstimate>(),
+    )
+    .open_or_create()
+    .map_err(|source| CreateError::MeasurementTopic {
+        name: name.to_owned(),
+        source,
+    })
+}
+
+fn subscriber<T: Topic>(
+    port: &PortFactory<ipc::Service, T, ()>,
+    topic: &str,
+) -> Result<Sub<T>, CreateError> {
+    port.subscriber_builder()
+        .create()
+        .map_err(|source| CreateError::Subscriber {
+            topic: topic.to_owned(),
+            source,
+        })
+}
+
+/// Receives until empty and keeps the newest payload (copied out, sample dropped at once).
+fn newest<T: Topic>(sub: &Sub<T>, topic: &str) -> Result<Option<T>, StepError> {
+    let mut newest = None;
+    loop {
+        match sub.receive() {
+            Ok(Some(sample)) => newest = Some(*sample.payload()),
+            Ok(None) => return Ok(newest),
+            Err(source) => {
+                return Err(StepError::Receive {
+                    topic: topic.to_owned(),
+                    source,
+                });
+            }
+        }
+    }
+}

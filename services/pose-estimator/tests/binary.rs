@@ -1,0 +1,70 @@
+//! The `sg-pose-estimator` binary: ready line, SIGTERM exits 0 with the summary, a missing
+//! task file exits 1 naming it.
+
+mod common;
+
+use std::path::Path;
+use std::time::Duration;
+
+use common::procs::{Proc, TempDir};
+use sg_ipc::testing::IsolatedPrefix;
+
+const SETUP: &str = "config/sim-finger-block.toml";
+
+fn estimator_binary() -> &'static Path {
+    Path::new(env!("CARGO_BIN_EXE_sg-pose-estimator"))
+}
+
+#[test]
+fn sigterm_exits_cleanly_with_a_summary() {
+    let dir = TempDir::new("bin");
+    let task = dir.file("task.toml");
+    std::fs::write(&task, common::block_task_toml(common::HALF, 0.8)).expect("write task");
+    let iso = IsolatedPrefix::new("pebin");
+    let mut p = Proc::spawn(
+        "estimator",
+        estimator_binary(),
+        &[
+            "--setup",
+            SETUP,
+            "--task",
+            task.to_str().expect("utf-8"),
+            "--iceoryx2-prefix",
+            iso.prefix(),
+        ],
+    );
+    p.wait_for_line("sg-pose-estimator: ready", Duration::from_secs(30));
+    p.signal("TERM");
+    let status = p.wait_exit(Duration::from_secs(10));
+    assert!(status.success(), "{status}:\n{}", p.stderr());
+    assert!(
+        p.stderr()
+            .contains("sg-pose-estimator: 0 estimates published, 0 skipped inputs"),
+        "{}",
+        p.stderr()
+    );
+}
+
+#[test]
+fn a_missing_task_file_is_an_error() {
+    let iso = IsolatedPrefix::new("pebad");
+    let mut p = Proc::spawn(
+        "estimator",
+        estimator_binary(),
+        &[
+            "--setup",
+            SETUP,
+            "--task",
+            "config/tasks/no-such-task.toml",
+            "--iceoryx2-prefix",
+            iso.prefix(),
+        ],
+    );
+    let status = p.wait_exit(Duration::from_secs(30));
+    assert_eq!(status.code(), Some(1), "{}", p.stderr());
+    assert!(
+        p.stderr().contains("error") && p.stderr().contains("no-such-task.toml"),
+        "{}",
+        p.stderr()
+    );
+}
