@@ -1,9 +1,10 @@
 //! The `sg` command's library half: each subcommand builds a serializable report from library
 //! results, so the reports are unit-tested without spawning the binary.
 //!
-//! Today: `sg modes`, `sg plan`, `sg optimize`, `sg sweep` (and `sg plot`), the offline tools
-//! of a researcher; and the first runtime tools, `sg action publish` (a fixed HFVC action for
-//! the servo half) and `sg executor arm|disarm`. The process launcher (`sg launch`) joins later.
+//! The offline tools of a researcher: `sg modes`, `sg plan`, `sg optimize`, `sg sweep` (and
+//! `sg plot`); and the runtime: `sg launch` (starts and supervises the process set of a robot
+//! setup), `sg action publish` (a fixed HFVC action for the servo half) and
+//! `sg executor arm|disarm`.
 
 pub mod action;
 pub mod chart;
