@@ -222,3 +222,66 @@ impl Drop for TempDir {
         let _ = std::fs::remove_dir_all(&self.path);
     }
 }
+
+/// `sg plan SCENE` (the library call behind the command) for a scene path relative to the
+/// workspace, written to `plan.json` in `dir`.
+///
+/// # Panics
+///
+/// When planning or writing fails.
+pub fn plan_file(scene: &str, dir: &TempDir) -> PathBuf {
+    let request = sg_launcher::plan::PlanRequest {
+        mode: None,
+        settings: sg_mechanics::PlannerSettings::default(),
+        repeat: None,
+        format: sg_launcher::plan::OutputFormat::Json,
+    };
+    let json = sg_launcher::plan::run(&workspace().join(scene), &request).expect("sg plan");
+    let path = dir.file("plan.json");
+    std::fs::write(&path, json).expect("write plan");
+    path
+}
+
+/// `sg-sim --setup SETUP --lockstep EXTRA… --iceoryx2-prefix P`, after its ready line.
+pub fn lockstep_sim(setup: &str, extra: &[&str], prefix: &str) -> Proc {
+    let mut args = vec!["--setup", setup, "--lockstep"];
+    args.extend_from_slice(extra);
+    args.extend_from_slice(&["--iceoryx2-prefix", prefix]);
+    let mut sim = Proc::spawn("sim", &binary("sg-sim"), &args);
+    sim.wait_for_line("ready", Duration::from_secs(60));
+    sim
+}
+
+/// `sg action publish PLAN --valid-for-s 3600 --iceoryx2-prefix P` (one fixed action kept for
+/// the whole run), after its first line.
+pub fn fixed_action(plan: &Path, prefix: &str) -> Proc {
+    let plan = plan.to_str().expect("utf-8 path");
+    let args = [
+        "action",
+        "publish",
+        plan,
+        "--valid-for-s",
+        "3600",
+        "--iceoryx2-prefix",
+        prefix,
+    ];
+    let mut action = Proc::spawn("action", &binary("sg"), &args);
+    action.wait_for_line("sg action publish", Duration::from_secs(60));
+    action
+}
+
+/// `sg-hfvc-executor --setup SETUP --clock driver --arm --wait-for-action --iceoryx2-prefix P`:
+/// the executor as a lockstep simulator needs it (not waited for).
+pub fn lockstep_executor(setup: &str, prefix: &str) -> Proc {
+    let args = [
+        "--setup",
+        setup,
+        "--clock",
+        "driver",
+        "--arm",
+        "--wait-for-action",
+        "--iceoryx2-prefix",
+        prefix,
+    ];
+    Proc::spawn("executor", &binary("sg-hfvc-executor"), &args)
+}

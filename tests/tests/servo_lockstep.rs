@@ -9,7 +9,9 @@ use std::time::Duration;
 use serde_json::Value;
 use sg_ipc::testing::IsolatedPrefix;
 use sg_mechanics::{AnalysisSettings, Scene, analyze_modes};
-use sg_system_tests::{Proc, TempDir, binary, workspace};
+use sg_system_tests::{
+    TempDir, fixed_action, lockstep_executor, lockstep_sim, plan_file, workspace,
+};
 
 const SETUP: &str = "config/sim-finger-block.toml";
 const WORLD_PIVOT: &str = "config/worlds/finger-block.toml";
@@ -29,77 +31,27 @@ struct Tick {
     contacts: Vec<Value>,
 }
 
-/// `sg plan SCENE` (the library call behind the command), written to a file.
-fn plan_to_file(scene: &str, dir: &TempDir) -> std::path::PathBuf {
-    let request = sg_launcher::plan::PlanRequest {
-        mode: None,
-        settings: sg_mechanics::PlannerSettings::default(),
-        repeat: None,
-        format: sg_launcher::plan::OutputFormat::Json,
-    };
-    let json = sg_launcher::plan::run(&workspace().join(scene), &request).expect("sg plan");
-    let path = dir.file("plan.json");
-    std::fs::write(&path, json).expect("write plan");
-    path
-}
-
 /// Runs sim + action publisher + executor in lockstep for `ticks` ticks on `world` with the
 /// action planned for `scene`; returns the raw truth trace.
 fn run_lockstep(tag: &str, scene: &str, world: &str, ticks: u64) -> String {
     let dir = TempDir::new(tag);
-    let plan = plan_to_file(scene, &dir);
+    let plan = plan_file(scene, &dir);
     let trace = dir.file("truth.jsonl");
     let iso = IsolatedPrefix::new(tag);
     let prefix = iso.prefix();
     let ticks = ticks.to_string();
     let trace_arg = trace.to_str().expect("utf-8 path");
-    let mut sim = Proc::spawn(
-        "sim",
-        &binary("sg-sim"),
-        &[
-            "--setup",
-            SETUP,
-            "--world",
-            world,
-            "--lockstep",
-            "--trace",
-            trace_arg,
-            "--max-ticks",
-            &ticks,
-            "--iceoryx2-prefix",
-            prefix,
-        ],
-    );
-    sim.wait_for_line("ready", Duration::from_secs(60));
-    let plan_arg = plan.to_str().expect("utf-8 path");
-    let mut action = Proc::spawn(
-        "action",
-        &binary("sg"),
-        &[
-            "action",
-            "publish",
-            plan_arg,
-            "--valid-for-s",
-            "3600",
-            "--iceoryx2-prefix",
-            prefix,
-        ],
-    );
-    action.wait_for_line("sg action publish", Duration::from_secs(60));
-    let mut executor = Proc::spawn(
-        "executor",
-        &binary("sg-hfvc-executor"),
-        &[
-            "--setup",
-            SETUP,
-            "--clock",
-            "driver",
-            "--arm",
-            "--wait-for-action",
-            "--iceoryx2-prefix",
-            prefix,
-        ],
-    );
+    let extra = [
+        "--world",
+        world,
+        "--trace",
+        trace_arg,
+        "--max-ticks",
+        &ticks,
+    ];
+    let mut sim = lockstep_sim(SETUP, &extra, prefix);
+    let mut action = fixed_action(&plan, prefix);
+    let mut executor = lockstep_executor(SETUP, prefix);
     let sim_status = sim.wait_exit(Duration::from_secs(300));
     assert!(sim_status.success(), "sim failed:\n{}", sim.stderr());
     executor.signal("INT");

@@ -7,67 +7,17 @@ use std::time::{Duration, Instant};
 
 use sg_ipc::testing::IsolatedPrefix;
 use sg_msgs::{ArmCommand, CommandKind, SimTruth, qos};
-use sg_system_tests::{Proc, TempDir, binary, workspace};
+use sg_system_tests::{Proc, TempDir, fixed_action, lockstep_executor, lockstep_sim, plan_file};
 
 const SETUP: &str = "config/sim-finger-block.toml";
 const SCENE_SFF: &str = "config/scenes/finger_block_sff.json";
 
-fn plan_file(dir: &TempDir) -> String {
-    let request = sg_launcher::plan::PlanRequest {
-        mode: None,
-        settings: sg_mechanics::PlannerSettings::default(),
-        repeat: None,
-        format: sg_launcher::plan::OutputFormat::Json,
-    };
-    let json = sg_launcher::plan::run(&workspace().join(SCENE_SFF), &request).expect("sg plan");
-    let path = dir.file("plan.json");
-    std::fs::write(&path, json).expect("write plan");
-    path.to_str().expect("utf-8 path").to_owned()
-}
-
 fn spawn_sim(prefix: &str) -> Proc {
-    let mut sim = Proc::spawn(
-        "sim",
-        &binary("sg-sim"),
-        &["--setup", SETUP, "--lockstep", "--iceoryx2-prefix", prefix],
-    );
-    sim.wait_for_line("ready", Duration::from_secs(60));
-    sim
-}
-
-fn spawn_action(prefix: &str, plan: &str) -> Proc {
-    let mut action = Proc::spawn(
-        "action",
-        &binary("sg"),
-        &[
-            "action",
-            "publish",
-            plan,
-            "--valid-for-s",
-            "3600",
-            "--iceoryx2-prefix",
-            prefix,
-        ],
-    );
-    action.wait_for_line("sg action publish", Duration::from_secs(60));
-    action
+    lockstep_sim(SETUP, &[], prefix)
 }
 
 fn spawn_executor(prefix: &str) -> Proc {
-    let mut executor = Proc::spawn(
-        "executor",
-        &binary("sg-hfvc-executor"),
-        &[
-            "--setup",
-            SETUP,
-            "--clock",
-            "driver",
-            "--arm",
-            "--wait-for-action",
-            "--iceoryx2-prefix",
-            prefix,
-        ],
-    );
+    let mut executor = lockstep_executor(SETUP, prefix);
     executor.wait_for_line("ready", Duration::from_secs(60));
     executor
 }
@@ -93,9 +43,9 @@ fn collect<T: Copy>(
 fn ctrl_c_makes_the_executor_hold_then_exit_and_the_sim_exit() {
     let dir = TempDir::new("ctrlc");
     let iso = IsolatedPrefix::new("ctrlc");
-    let plan = plan_file(&dir);
+    let plan = plan_file(SCENE_SFF, &dir);
     let mut sim = spawn_sim(iso.prefix());
-    let mut action = spawn_action(iso.prefix(), &plan);
+    let mut action = fixed_action(&plan, iso.prefix());
     let mut executor = spawn_executor(iso.prefix());
 
     let node = iso.context().create_node("test_observer").expect("node");
@@ -106,7 +56,9 @@ fn ctrl_c_makes_the_executor_hold_then_exit_and_the_sim_exit() {
     let running = collect(Duration::from_secs(30), receive, |seen| seen.len() >= 20);
     assert!(
         running.iter().all(|c| c.kind() == Ok(CommandKind::Servo)),
-        "servoing before Ctrl-C"
+        "servoing before Ctrl-C: kinds {:?}\n{}",
+        running.iter().map(|c| c.kind).collect::<Vec<_>>(),
+        executor.stderr()
     );
 
     executor.signal("INT");
@@ -137,9 +89,9 @@ fn ctrl_c_makes_the_executor_hold_then_exit_and_the_sim_exit() {
 fn a_sigkilled_process_restarts_at_once() {
     let dir = TempDir::new("kill");
     let iso = IsolatedPrefix::new("kill");
-    let plan = plan_file(&dir);
+    let plan = plan_file(SCENE_SFF, &dir);
     let mut sim = spawn_sim(iso.prefix());
-    let _action = spawn_action(iso.prefix(), &plan);
+    let _action = fixed_action(&plan, iso.prefix());
     let mut executor = spawn_executor(iso.prefix());
 
     let node = iso.context().create_node("test_observer").expect("node");

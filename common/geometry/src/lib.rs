@@ -1,6 +1,7 @@
 //! Planar rigid-body geometry for shared grasping: SE(2) poses, their twist adjoints, the
-//! planar contact screw, and the task plane that embeds the planar task in a 6-DoF arm's base
-//! frame ([`TaskPlane`]).
+//! planar contact screw, the task plane that embeds the planar task in a 6-DoF arm's base
+//! frame ([`TaskPlane`]), and the candidate contacts between a polygon object, environment
+//! segments and a finger or palm ([`contact_pairs`]).
 //!
 //! Conventions (the paper's, `ALGORITHMS.md` §0.3 and §1.1):
 //! * a planar twist is `[v_x, v_y, ω]` and a planar wrench is `[f_x, f_y, τ]`;
@@ -21,6 +22,7 @@
 //! assert!((row_in_hand[2] - 0.02175).abs() < 1e-12);
 //! ```
 
+pub mod contact_pairs;
 mod plane;
 mod pose;
 mod screw;

@@ -9,17 +9,22 @@
 //!   manual clock for tests, absolute-time sleeping.
 //! - [`stats`]: loop-timing statistics (period, latency percentiles, overruns) recorded in O(1)
 //!   without allocation, summarized at 10-50 Hz.
+//! - [`process`]: what every service binary shares: the `--iceoryx2-prefix` flag
+//!   ([`IpcFlags`]), the start sequence (context, dead-node cleanup, shutdown flag) and the
+//!   error line of `main`.
 //! - [`testing`]: an isolated prefix per test, with removal of its files in `/dev/shm`.
 //!
 //! The crate knows nothing of the payloads (that is `sg-msgs`) or of the mechanics.
 
 pub mod clock;
 pub mod context;
+pub mod process;
 pub mod shutdown;
 pub mod stats;
 pub mod testing;
 
 pub use clock::{Clock, ManualClock, MonotonicClock, monotonic_now_ns};
 pub use context::{CleanupReport, IpcContext, IpcError, PREFIX_ENV};
+pub use process::IpcFlags;
 pub use shutdown::Shutdown;
 pub use stats::{Histogram, LoopStats, Percentiles, WindowSummary};

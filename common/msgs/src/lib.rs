@@ -8,6 +8,8 @@
 //! - [`services`]: the service names, one `pub const` per topic.
 //! - [`qos`]: one function per topic that sets its QoS (latest-value), used by both ends, plus
 //!   `open_<topic>` helpers.
+//! - [`ports`]: publishers and subscribers of a topic, receiving the newest sample, sending, with
+//!   one [`PortError`](ports::PortError) that names the topic.
 //! - Payloads, named by the producing process: [`driver`] ([`ArmState`], [`FtSample`]),
 //!   [`pose`] ([`ObjectEstimate`]), [`planner`] ([`HfvcAction`]), [`executor`] ([`ArmCommand`],
 //!   [`ExecutorStatus`], and the operator's [`ExecutorRequest`]), [`sim`] ([`SimTruth`], the
@@ -51,6 +53,7 @@ mod error;
 pub mod executor;
 pub mod mode;
 pub mod planner;
+pub mod ports;
 pub mod pose;
 pub mod qos;
 pub mod services;

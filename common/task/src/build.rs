@@ -117,13 +117,13 @@ pub fn build_scene(
     let tolerance = task.contact_tolerance_m;
     let mut env: Vec<(FoundContact, Vector2<f64>)> = environment_contacts(task, world_from_object)
         .into_iter()
-        .map(|c| (c, c.point_in_world))
+        .map(|c| (c, c.p_world_pointed()))
         .collect();
     let hand_from_world = world_from_hand.inverse();
     let mut hand: Vec<(FoundContact, Vector2<f64>)> =
         hand_contacts(task, world_from_object, world_from_hand)
             .into_iter()
-            .map(|c| (c, hand_from_world.transform_point(&c.point_in_world)))
+            .map(|c| (c, hand_from_world.transform_point(&c.p_world_pointed())))
             .collect();
     if env.is_empty() {
         return Err(SceneBuildError::NoEnvironmentContact);
@@ -140,12 +140,12 @@ pub fn build_scene(
         description: task.description.clone(),
         env_contacts: env
             .iter()
-            .map(|(c, p)| contact_file(p, &c.normal_in_world, c.mu))
+            .map(|(c, p)| contact_file(p, &c.normal_into_object, c.mu))
             .collect(),
         hand_contacts: hand
             .iter()
             .map(|(c, p)| {
-                let n = hand_from_world.transform_vector(&c.normal_in_world);
+                let n = hand_from_world.transform_vector(&c.normal_into_object);
                 contact_file(p, &n, c.mu)
             })
             .collect(),

@@ -4,6 +4,7 @@ use std::path::PathBuf;
 use std::time::Duration;
 
 use clap::{Parser, ValueEnum};
+use sg_ipc::IpcFlags;
 
 use crate::service::{ClockSource, ServiceOptions};
 
@@ -14,10 +15,9 @@ pub struct Cli {
     /// Robot setup file (`config/<setup>.toml`).
     #[arg(long, value_name = "SETUP.toml")]
     pub setup: PathBuf,
-    /// iceoryx2 `global.prefix` (default: $SG_IOX2_PREFIX, then the setup's
-    /// `process.iceoryx2_prefix`, then iceoryx2's default).
-    #[arg(long, value_name = "P")]
-    pub iceoryx2_prefix: Option<String>,
+    /// `--iceoryx2-prefix`.
+    #[command(flatten)]
+    pub ipc: IpcFlags,
     /// Tick clock: CLOCK_MONOTONIC, or the newest ArmState's stamp (lockstep simulator).
     #[arg(long, value_enum, default_value_t = ClockArg::Monotonic)]
     pub clock: ClockArg,
@@ -86,7 +86,7 @@ mod tests {
         ])
         .expect("parses");
         let o = cli.service_options();
-        assert_eq!(cli.iceoryx2_prefix.as_deref(), Some("p_"));
+        assert_eq!(cli.ipc.iceoryx2_prefix.as_deref(), Some("p_"));
         assert_eq!(o.clock, ClockSource::Driver);
         assert!(o.arm_at_start && o.wait_for_action);
         assert!(o.poll_interval.is_zero());

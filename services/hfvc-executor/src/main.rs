@@ -7,35 +7,17 @@ use std::process::ExitCode;
 use clap::Parser;
 use sg_hfvc_executor::cli::Cli;
 use sg_hfvc_executor::service::{ExecutorService, summary_line};
-use sg_ipc::{IpcContext, Shutdown};
 
 fn main() -> ExitCode {
-    match run(&Cli::parse()) {
-        Ok(()) => ExitCode::SUCCESS,
-        Err(e) => {
-            let mut message = format!("sg-hfvc-executor: error: {e}");
-            let mut source = e.source();
-            while let Some(s) = source {
-                message.push_str(&format!(": {s}"));
-                source = s.source();
-            }
-            eprintln!("{message}");
-            ExitCode::FAILURE
-        }
-    }
+    sg_ipc::process::exit_code("sg-hfvc-executor", run(&Cli::parse()))
 }
 
 fn run(cli: &Cli) -> Result<(), Box<dyn std::error::Error>> {
     let setup = sg_config::load_robot_setup(&cli.setup)?;
-    let ctx = IpcContext::resolve(
-        cli.iceoryx2_prefix.as_deref(),
-        setup.process.iceoryx2_prefix.as_deref(),
-    )?;
-    ctx.cleanup_dead_nodes();
-    let shutdown = Shutdown::install()?;
-    let mut service = ExecutorService::create(&ctx, &setup, cli.service_options())?;
+    let started = cli.ipc.start(setup.process.iceoryx2_prefix.as_deref())?;
+    let mut service = ExecutorService::create(&started.context, &setup, cli.service_options())?;
     eprintln!("sg-hfvc-executor: ready");
-    let summary = service.run(&shutdown)?;
+    let summary = service.run(&started.shutdown)?;
     eprintln!("{}", summary_line(&summary, service.faults()));
     Ok(())
 }

@@ -13,14 +13,11 @@
 use std::time::{Duration, Instant};
 
 use iceoryx2::node::Node;
-use iceoryx2::port::publisher::{Publisher, PublisherCreateError};
-use iceoryx2::port::subscriber::{Subscriber, SubscriberCreateError};
 use iceoryx2::port::update_connections::UpdateConnections;
-use iceoryx2::port::{ReceiveError, SendError};
 use iceoryx2::service::ipc;
 use sg_config::RobotSetup;
 use sg_ipc::{Clock, IpcContext, IpcError, LoopStats, MonotonicClock, Shutdown, WindowSummary};
-use sg_msgs::qos::{self, OpenTopicError, Topic};
+use sg_msgs::ports::{self, PortError, TopicPublisher, TopicSubscriber, newest};
 use sg_msgs::{
     ArmCommand, ArmState, ExecutorRequest, ExecutorStatus, FaultCode, FtSample, HfvcAction,
     RequestKind,
@@ -89,52 +86,14 @@ pub enum CreateError {
     /// The setup is unusable for the executor.
     #[error(transparent)]
     Executor(#[from] ExecutorError),
-    /// A topic could not be opened.
+    /// A topic or a port could not be opened (a second executor already holds a single-writer
+    /// slot?).
     #[error(transparent)]
-    Topic(#[from] OpenTopicError),
-    /// A publisher could not be created (a second executor already holds the single slot?).
-    #[error("cannot create the publisher of {topic}: {source}")]
-    Publisher {
-        /// Service name.
-        topic: &'static str,
-        /// iceoryx2's reason.
-        #[source]
-        source: PublisherCreateError,
-    },
-    /// A subscriber could not be created.
-    #[error("cannot create the subscriber of {topic}: {source}")]
-    Subscriber {
-        /// Service name.
-        topic: &'static str,
-        /// iceoryx2's reason.
-        #[source]
-        source: SubscriberCreateError,
-    },
+    Port(#[from] PortError),
 }
 
-/// Why a step failed.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, thiserror::Error)]
-#[non_exhaustive]
-pub enum StepError {
-    /// Receiving from a topic failed.
-    #[error("cannot receive from {topic}: {source}")]
-    Receive {
-        /// Service name.
-        topic: &'static str,
-        /// iceoryx2's reason.
-        #[source]
-        source: ReceiveError,
-    },
-    /// Sending on a topic failed.
-    #[error("cannot send on {topic}: {source}")]
-    Send {
-        /// Service name.
-        topic: &'static str,
-        /// iceoryx2's reason.
-        #[source]
-        source: SendError,
-    },
-}
+/// Why a step failed: receiving from or sending on a topic.
+pub type StepError = PortError;
 
 /// What one [`ExecutorService::step`] did.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
@@ -145,8 +104,8 @@ pub struct StepReport {
     pub status_published: bool,
 }
 
-type Sub<T> = Subscriber<ipc::Service, T, ()>;
-type Pub<T> = Publisher<ipc::Service, T, ()>;
+type Sub<T> = TopicSubscriber<T, ipc::Service>;
+type Pub<T> = TopicPublisher<T, ipc::Service>;
 
 /// The executor process minus `main`: ports, pacing, statistics. See the module docs.
 #[derive(Debug)]
@@ -214,12 +173,12 @@ impl<C: Clock> ExecutorService<C> {
             executor.arm();
         }
         let node = ctx.create_node(NODE_NAME)?;
-        let arm_sub = subscriber(&qos::open_arm_state(&node)?)?;
-        let ft_sub = subscriber(&qos::open_arm_ft(&node)?)?;
-        let action_sub = subscriber(&qos::open_plan_action(&node)?)?;
-        let request_sub = subscriber(&qos::open_executor_request(&node)?)?;
-        let command_pub = publisher(&qos::open_arm_command(&node)?)?;
-        let status_pub = publisher(&qos::open_executor_status(&node)?)?;
+        let arm_sub = ports::open_subscriber(&node)?;
+        let ft_sub = ports::open_subscriber(&node)?;
+        let action_sub = ports::open_subscriber(&node)?;
+        let request_sub = ports::open_subscriber(&node)?;
+        let command_pub = ports::open_publisher(&node)?;
+        let status_pub = ports::open_publisher(&node)?;
         let now = clock.now_ns();
         Ok(Self {
             arm_sub,
@@ -396,13 +355,7 @@ impl<C: Clock> ExecutorService<C> {
             self.executor.offer_action(&action);
             self.newest_action = Some(action);
         }
-        while let Some(sample) = self
-            .request_sub
-            .receive()
-            .map_err(receive_error::<ExecutorRequest>)?
-        {
-            let request = *sample.payload();
-            drop(sample);
+        while let Some(request) = ports::receive(&self.request_sub)? {
             match self.gate.decide(&request) {
                 Some(RequestKind::Arm) => {
                     self.executor.arm();
@@ -477,13 +430,7 @@ impl<C: Clock> ExecutorService<C> {
     }
 
     fn send_command(&self, command: ArmCommand) -> Result<(), StepError> {
-        self.command_pub
-            .send_copy(command)
-            .map(|_| ())
-            .map_err(|source| StepError::Send {
-                topic: ArmCommand::SERVICE,
-                source,
-            })
+        ports::send(&self.command_pub, command)
     }
 
     fn publish_status(&mut self) -> Result<(), StepError> {
@@ -508,12 +455,7 @@ impl<C: Clock> ExecutorService<C> {
             fault_code: report.fault.map_or(0, |f| f.as_u8()),
             hold_reason: report.hold_reason.map_or(0, |h| h.as_u8()),
         };
-        self.status_pub
-            .send_copy(status)
-            .map_err(|source| StepError::Send {
-                topic: ExecutorStatus::SERVICE,
-                source,
-            })?;
+        ports::send(&self.status_pub, status)?;
         self.next_status_ns = self.next_status_ns.saturating_add(self.status_period_ns);
         if self.next_status_ns <= now {
             self.next_status_ns = now.saturating_add(self.status_period_ns);
@@ -542,38 +484,4 @@ pub fn summary_line(summary: &WindowSummary, faults: (u64, Option<FaultCode>)) -
         us(summary.latency.p99_ns),
         us(summary.latency.max_ns),
     )
-}
-
-fn subscriber<T: Topic>(port: &qos::TopicPort<T, ipc::Service>) -> Result<Sub<T>, CreateError> {
-    port.subscriber_builder()
-        .create()
-        .map_err(|source| CreateError::Subscriber {
-            topic: T::SERVICE,
-            source,
-        })
-}
-
-fn publisher<T: Topic>(port: &qos::TopicPort<T, ipc::Service>) -> Result<Pub<T>, CreateError> {
-    port.publisher_builder()
-        .create()
-        .map_err(|source| CreateError::Publisher {
-            topic: T::SERVICE,
-            source,
-        })
-}
-
-fn receive_error<T: Topic>(source: ReceiveError) -> StepError {
-    StepError::Receive {
-        topic: T::SERVICE,
-        source,
-    }
-}
-
-/// Receives until empty and keeps the newest payload (copied out, sample dropped at once).
-fn newest<T: Topic>(sub: &Sub<T>) -> Result<Option<T>, StepError> {
-    let mut newest = None;
-    while let Some(sample) = sub.receive().map_err(receive_error::<T>)? {
-        newest = Some(*sample.payload());
-    }
-    Ok(newest)
 }

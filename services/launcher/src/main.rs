@@ -181,10 +181,8 @@ impl From<PhiGArg> for PhiGVariant {
 /// Where the runtime subcommands find the process set: the iceoryx2 prefix.
 #[derive(Debug, clap::Args)]
 struct IpcArgs {
-    /// iceoryx2 `global.prefix` of the process set (default: $SG_IOX2_PREFIX, else the
-    /// setup's `process.iceoryx2_prefix`, else iceoryx2's default).
-    #[arg(long)]
-    iceoryx2_prefix: Option<String>,
+    #[command(flatten)]
+    ipc: sg_ipc::IpcFlags,
     /// Robot setup whose `process.iceoryx2_prefix` to use.
     #[arg(long)]
     setup: Option<PathBuf>,
@@ -201,7 +199,8 @@ impl IpcArgs {
             }
             None => None,
         };
-        sg_ipc::IpcContext::resolve(self.iceoryx2_prefix.as_deref(), setup_prefix.as_deref())
+        self.ipc
+            .context(setup_prefix.as_deref())
             .map_err(|e| e.to_string())
     }
 }

@@ -5,7 +5,8 @@ use std::time::Duration;
 
 use iceoryx2::port::update_connections::UpdateConnections;
 use sg_ipc::{IpcContext, Shutdown, monotonic_now_ns};
-use sg_msgs::{ExecutorRequest, HfvcAction, RequestKind, qos};
+use sg_msgs::ports::{self, PortError};
+use sg_msgs::{ExecutorRequest, HfvcAction, RequestKind};
 use thiserror::Error;
 
 /// Why publishing failed.
@@ -14,25 +15,10 @@ pub enum PublishError {
     /// Setting up iceoryx2 failed.
     #[error(transparent)]
     Ipc(#[from] sg_ipc::IpcError),
-    /// The topic could not be opened.
+    /// The topic or its publisher could not be opened (another publisher holds the topic?), or
+    /// a send failed.
     #[error(transparent)]
-    Topic(#[from] qos::OpenTopicError),
-    /// The publisher port could not be created (another publisher holds the topic?).
-    #[error("cannot create a publisher on {service}: {reason}")]
-    Publisher {
-        /// The service name.
-        service: &'static str,
-        /// iceoryx2's reason.
-        reason: String,
-    },
-    /// A send failed.
-    #[error("cannot send on {service}: {reason}")]
-    Send {
-        /// The service name.
-        service: &'static str,
-        /// iceoryx2's reason.
-        reason: String,
-    },
+    Port(#[from] PortError),
 }
 
 /// How `sg action publish` repeats and when it stops.
@@ -65,16 +51,8 @@ pub fn publish_action(
     options: &PublishOptions,
     shutdown: &Shutdown,
 ) -> Result<PublishSummary, PublishError> {
-    const SERVICE: &str = sg_msgs::services::PLAN_ACTION;
     let node = ctx.create_node("sg_action_publish")?;
-    let service = qos::open_plan_action(&node)?;
-    let publisher = service
-        .publisher_builder()
-        .create()
-        .map_err(|e| PublishError::Publisher {
-            service: SERVICE,
-            reason: format!("{e:?}"),
-        })?;
+    let publisher = ports::open_publisher(&node)?;
     let start_ns = monotonic_now_ns();
     let period_ns = options
         .repeat_hz
@@ -96,12 +74,7 @@ pub fn publish_action(
             sent += 1;
             sample.seq = sent;
             sample.stamp_ns = now;
-            publisher
-                .send_copy(sample)
-                .map_err(|e| PublishError::Send {
-                    service: SERVICE,
-                    reason: format!("{e:?}"),
-                })?;
+            ports::send(&publisher, sample)?;
             if let Some(p) = period_ns {
                 next_send_ns = next_send_ns.saturating_add(p).max(now);
             }
@@ -126,27 +99,14 @@ pub fn send_executor_request(
     kind: RequestKind,
     linger: Duration,
 ) -> Result<(), PublishError> {
-    const SERVICE: &str = sg_msgs::services::EXECUTOR_REQUEST;
     let node = ctx.create_node("sg_executor_request")?;
-    let service = qos::open_executor_request(&node)?;
-    let publisher = service
-        .publisher_builder()
-        .create()
-        .map_err(|e| PublishError::Publisher {
-            service: SERVICE,
-            reason: format!("{e:?}"),
-        })?;
+    let publisher = ports::open_publisher(&node)?;
     let request = ExecutorRequest {
         seq: 1,
         stamp_ns: monotonic_now_ns(),
         kind: kind.as_u8(),
     };
-    publisher
-        .send_copy(request)
-        .map_err(|e| PublishError::Send {
-            service: SERVICE,
-            reason: format!("{e:?}"),
-        })?;
+    ports::send(&publisher, request)?;
     let until = monotonic_now_ns().saturating_add(linger.as_nanos() as u64);
     while monotonic_now_ns() < until {
         let _ = publisher.update_connections();

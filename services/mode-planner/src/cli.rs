@@ -4,6 +4,7 @@ use std::path::PathBuf;
 use std::time::Duration;
 
 use clap::Parser;
+use sg_ipc::IpcFlags;
 
 use crate::service::ServiceOptions;
 
@@ -17,10 +18,9 @@ pub struct Cli {
     /// Task file (default: the setup's `process.task_file`).
     #[arg(long, value_name = "TASK.toml")]
     pub task: Option<PathBuf>,
-    /// iceoryx2 `global.prefix` (default: $SG_IOX2_PREFIX, then the setup's
-    /// `process.iceoryx2_prefix`, then iceoryx2's default).
-    #[arg(long, value_name = "P")]
-    pub iceoryx2_prefix: Option<String>,
+    /// `--iceoryx2-prefix`.
+    #[command(flatten)]
+    pub ipc: IpcFlags,
     /// Debug: sleep N ms in every cycle that plans (a slow planner; the servo must not notice).
     #[arg(long, value_name = "N", default_value_t = 0)]
     pub plan_delay_ms: u64,
@@ -67,7 +67,7 @@ mod tests {
         ])
         .expect("parses");
         assert_eq!(cli.task.as_deref(), Some(std::path::Path::new("t.toml")));
-        assert_eq!(cli.iceoryx2_prefix.as_deref(), Some("p_"));
+        assert_eq!(cli.ipc.iceoryx2_prefix.as_deref(), Some("p_"));
         let o = cli.service_options();
         assert_eq!(o.plan_delay, Duration::from_millis(200));
         assert!(o.verbose);

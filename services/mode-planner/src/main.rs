@@ -5,24 +5,11 @@
 use std::process::ExitCode;
 
 use clap::Parser;
-use sg_ipc::{IpcContext, Shutdown};
 use sg_mode_planner::cli::Cli;
 use sg_mode_planner::service::PlannerService;
 
 fn main() -> ExitCode {
-    match run(&Cli::parse()) {
-        Ok(()) => ExitCode::SUCCESS,
-        Err(e) => {
-            let mut message = format!("sg-mode-planner: error: {e}");
-            let mut source = e.source();
-            while let Some(s) = source {
-                message.push_str(&format!(": {s}"));
-                source = s.source();
-            }
-            eprintln!("{message}");
-            ExitCode::FAILURE
-        }
-    }
+    sg_ipc::process::exit_code("sg-mode-planner", run(&Cli::parse()))
 }
 
 fn run(cli: &Cli) -> Result<(), Box<dyn std::error::Error>> {
@@ -41,19 +28,15 @@ fn run(cli: &Cli) -> Result<(), Box<dyn std::error::Error>> {
             stage.name, stage.replan_period_s
         );
     }
-    let ctx = IpcContext::resolve(
-        cli.iceoryx2_prefix.as_deref(),
-        setup.process.iceoryx2_prefix.as_deref(),
-    )?;
-    ctx.cleanup_dead_nodes();
-    let shutdown = Shutdown::install()?;
-    let mut service = PlannerService::create(&ctx, &setup, task, cli.service_options())?;
+    let started = cli.ipc.start(setup.process.iceoryx2_prefix.as_deref())?;
+    let mut service =
+        PlannerService::create(&started.context, &setup, task, cli.service_options())?;
     eprintln!(
         "sg-mode-planner: ready ({}, {} stages)",
         task_path.display(),
         service.planner().task().stages.len()
     );
-    let c = service.run(&shutdown)?;
+    let c = service.run(&started.shutdown)?;
     eprintln!(
         "sg-mode-planner: {} estimates ({} invalid), {} cycles, {} actions, {} without a mode, \
          longest cycle {:.1} ms",

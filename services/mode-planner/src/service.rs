@@ -11,14 +11,11 @@
 use std::time::{Duration, Instant};
 
 use iceoryx2::node::Node;
-use iceoryx2::port::publisher::{Publisher, PublisherCreateError};
-use iceoryx2::port::subscriber::{Subscriber, SubscriberCreateError};
 use iceoryx2::port::update_connections::UpdateConnections;
-use iceoryx2::port::{ReceiveError, SendError};
 use iceoryx2::service::ipc;
 use sg_config::RobotSetup;
 use sg_ipc::{IpcContext, IpcError, Shutdown, monotonic_now_ns};
-use sg_msgs::qos::{self, OpenTopicError, Topic};
+use sg_msgs::ports::{self, PortError, TopicPublisher, TopicSubscriber};
 use sg_msgs::{HfvcAction, ObjectEstimate, PlanStatus, PlannerStatus};
 use sg_task::{StageEvent, Task};
 
@@ -60,52 +57,14 @@ pub enum CreateError {
     /// The node could not be created.
     #[error(transparent)]
     Ipc(#[from] IpcError),
-    /// A topic could not be opened.
+    /// A topic or a port could not be opened (a second planner already holds a single-writer
+    /// slot?).
     #[error(transparent)]
-    Topic(#[from] OpenTopicError),
-    /// A publisher could not be created (a second planner already holds the single slot?).
-    #[error("cannot create the publisher of {topic}: {source}")]
-    Publisher {
-        /// Service name.
-        topic: &'static str,
-        /// iceoryx2's reason.
-        #[source]
-        source: PublisherCreateError,
-    },
-    /// A subscriber could not be created.
-    #[error("cannot create the subscriber of {topic}: {source}")]
-    Subscriber {
-        /// Service name.
-        topic: &'static str,
-        /// iceoryx2's reason.
-        #[source]
-        source: SubscriberCreateError,
-    },
+    Port(#[from] PortError),
 }
 
-/// Why a step failed.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, thiserror::Error)]
-#[non_exhaustive]
-pub enum StepError {
-    /// Receiving from a topic failed.
-    #[error("cannot receive from {topic}: {source}")]
-    Receive {
-        /// Service name.
-        topic: &'static str,
-        /// iceoryx2's reason.
-        #[source]
-        source: ReceiveError,
-    },
-    /// Sending on a topic failed.
-    #[error("cannot send on {topic}: {source}")]
-    Send {
-        /// Service name.
-        topic: &'static str,
-        /// iceoryx2's reason.
-        #[source]
-        source: SendError,
-    },
-}
+/// Why a step failed: receiving from or sending on a topic.
+pub type StepError = PortError;
 
 /// What one [`PlannerService::step`] did.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
@@ -135,8 +94,8 @@ pub struct ServiceCounters {
     pub max_plan_time_ns: u64,
 }
 
-type Sub<T> = Subscriber<ipc::Service, T, ()>;
-type Pub<T> = Publisher<ipc::Service, T, ()>;
+type Sub<T> = TopicSubscriber<T, ipc::Service>;
+type Pub<T> = TopicPublisher<T, ipc::Service>;
 
 /// The planner process minus `main` (see the module docs).
 #[derive(Debug)]
@@ -174,9 +133,9 @@ impl PlannerService {
             PlannerOptions::with_valid_for_s(setup.timeouts.action_valid_for_s),
         );
         let node = ctx.create_node(NODE_NAME)?;
-        let estimate_sub = subscriber(&qos::open_object_estimate(&node)?)?;
-        let action_pub = publisher(&qos::open_plan_action(&node)?)?;
-        let status_pub = publisher(&qos::open_plan_status(&node)?)?;
+        let estimate_sub = ports::open_subscriber(&node)?;
+        let action_pub = ports::open_publisher(&node)?;
+        let status_pub = ports::open_publisher(&node)?;
         Ok(Self {
             estimate_sub,
             action_pub,
@@ -251,9 +210,7 @@ impl PlannerService {
         if let Some(mut action) = cycle.action {
             self.action_seq += 1;
             action.seq = self.action_seq;
-            self.action_pub
-                .send_copy(action)
-                .map_err(send_error::<HfvcAction>)?;
+            ports::send(&self.action_pub, action)?;
             self.counters.actions += 1;
             report.action_seq = Some(self.action_seq);
         } else if matches!(
@@ -265,9 +222,7 @@ impl PlannerService {
         if let Some(mut retraction) = cycle.retraction {
             self.action_seq += 1;
             retraction.seq = self.action_seq;
-            self.action_pub
-                .send_copy(retraction)
-                .map_err(send_error::<HfvcAction>)?;
+            ports::send(&self.action_pub, retraction)?;
         }
         self.status_seq += 1;
         let status = cycle.status_message(
@@ -276,9 +231,7 @@ impl PlannerService {
             self.action_seq,
             plan_time_ns,
         );
-        self.status_pub
-            .send_copy(status)
-            .map_err(send_error::<PlannerStatus>)?;
+        ports::send(&self.status_pub, status)?;
         self.log(&cycle, plan_time_ns);
         Ok(report)
     }
@@ -335,18 +288,7 @@ impl PlannerService {
     }
 
     fn newest_estimate(&self) -> Result<Option<ObjectEstimate>, StepError> {
-        let mut newest = None;
-        while let Some(sample) =
-            self.estimate_sub
-                .receive()
-                .map_err(|source| StepError::Receive {
-                    topic: ObjectEstimate::SERVICE,
-                    source,
-                })?
-        {
-            newest = Some(*sample.payload());
-        }
-        Ok(newest)
+        ports::newest(&self.estimate_sub)
     }
 
     fn publish_waiting(&mut self) -> Result<(), StepError> {
@@ -373,10 +315,7 @@ impl PlannerService {
             mode_len: 0,
             status: PlanStatus::Waiting.as_u8(),
         };
-        self.status_pub
-            .send_copy(status)
-            .map(|_| ())
-            .map_err(send_error::<PlannerStatus>)
+        ports::send(&self.status_pub, status)
     }
 
     /// One line on stage events and whenever status, mode or stage change (every planned
@@ -416,29 +355,4 @@ impl PlannerService {
             self.last_logged = Some(key);
         }
     }
-}
-
-fn send_error<T: Topic>(source: SendError) -> StepError {
-    StepError::Send {
-        topic: T::SERVICE,
-        source,
-    }
-}
-
-fn subscriber<T: Topic>(port: &qos::TopicPort<T, ipc::Service>) -> Result<Sub<T>, CreateError> {
-    port.subscriber_builder()
-        .create()
-        .map_err(|source| CreateError::Subscriber {
-            topic: T::SERVICE,
-            source,
-        })
-}
-
-fn publisher<T: Topic>(port: &qos::TopicPort<T, ipc::Service>) -> Result<Pub<T>, CreateError> {
-    port.publisher_builder()
-        .create()
-        .map_err(|source| CreateError::Publisher {
-            topic: T::SERVICE,
-            source,
-        })
 }

@@ -4,6 +4,7 @@ use std::path::PathBuf;
 use std::time::Duration;
 
 use clap::{Parser, ValueEnum};
+use sg_ipc::IpcFlags;
 
 use crate::fusion::DEFAULT_BLEND_GAIN;
 use crate::kinematics::Priority;
@@ -20,10 +21,9 @@ pub struct Cli {
     /// Task file (`config/tasks/*.toml`; default: the setup's `process.task_file`).
     #[arg(long, value_name = "TASK.toml")]
     pub task: Option<PathBuf>,
-    /// iceoryx2 `global.prefix` (default: $SG_IOX2_PREFIX, then the setup's
-    /// `process.iceoryx2_prefix`, then iceoryx2's default).
-    #[arg(long, value_name = "P")]
-    pub iceoryx2_prefix: Option<String>,
+    /// `--iceoryx2-prefix`.
+    #[command(flatten)]
+    pub ipc: IpcFlags,
     /// Fuse external object pose measurements (`ObjectEstimate` payloads) from this topic,
     /// e.g. `sg/object/measurement` (default: off).
     #[arg(long, value_name = "NAME")]
@@ -100,7 +100,7 @@ mod tests {
         .expect("parses");
         let o = cli.service_options();
         assert_eq!(cli.task, Some(PathBuf::from("t.toml")));
-        assert_eq!(cli.iceoryx2_prefix.as_deref(), Some("p_"));
+        assert_eq!(cli.ipc.iceoryx2_prefix.as_deref(), Some("p_"));
         assert_eq!(
             o.measurement_topic.as_deref(),
             Some("sg/object/measurement")

@@ -6,7 +6,6 @@ use std::process::ExitCode;
 
 use clap::Parser;
 use sg_geometry::TaskPlane;
-use sg_ipc::{IpcContext, Shutdown};
 use sg_pose_estimator::cli::Cli;
 use sg_pose_estimator::fusion::Blend;
 use sg_pose_estimator::service::summary_line;
@@ -14,19 +13,7 @@ use sg_pose_estimator::task_model::TaskModel;
 use sg_pose_estimator::{Estimator, EstimatorService, EstimatorSettings};
 
 fn main() -> ExitCode {
-    match run(&Cli::parse()) {
-        Ok(()) => ExitCode::SUCCESS,
-        Err(e) => {
-            let mut message = format!("sg-pose-estimator: error: {e}");
-            let mut source = e.source();
-            while let Some(s) = source {
-                message.push_str(&format!(": {s}"));
-                source = s.source();
-            }
-            eprintln!("{message}");
-            ExitCode::FAILURE
-        }
-    }
+    sg_ipc::process::exit_code("sg-pose-estimator", run(&Cli::parse()))
 }
 
 fn run(cli: &Cli) -> Result<(), Box<dyn std::error::Error>> {
@@ -45,15 +32,10 @@ fn run(cli: &Cli) -> Result<(), Box<dyn std::error::Error>> {
     };
     let fusion = cli.measurement_topic.is_some();
     let estimator = Estimator::new(TaskModel::new(task), plane, settings, fusion)?;
-    let ctx = IpcContext::resolve(
-        cli.iceoryx2_prefix.as_deref(),
-        setup.process.iceoryx2_prefix.as_deref(),
-    )?;
-    ctx.cleanup_dead_nodes();
-    let shutdown = Shutdown::install()?;
-    let mut service = EstimatorService::create(&ctx, estimator, cli.service_options())?;
+    let started = cli.ipc.start(setup.process.iceoryx2_prefix.as_deref())?;
+    let mut service = EstimatorService::create(&started.context, estimator, cli.service_options())?;
     eprintln!("sg-pose-estimator: ready");
-    let counters = service.run(&shutdown)?;
+    let counters = service.run(&started.shutdown)?;
     eprintln!("{}", summary_line(&counters));
     Ok(())
 }

@@ -12,16 +12,13 @@
 use std::time::{Duration, Instant};
 
 use iceoryx2::node::Node;
-use iceoryx2::port::publisher::{Publisher, PublisherCreateError};
-use iceoryx2::port::subscriber::{Subscriber, SubscriberCreateError};
 use iceoryx2::port::update_connections::UpdateConnections;
-use iceoryx2::port::{ReceiveError, SendError};
 use iceoryx2::prelude::ServiceName;
 use iceoryx2::service::builder::publish_subscribe::PublishSubscribeOpenOrCreateError;
 use iceoryx2::service::ipc;
-use iceoryx2::service::port_factory::publish_subscribe::PortFactory;
 use sg_ipc::{IpcContext, IpcError, Shutdown};
-use sg_msgs::qos::{self, OpenTopicError, Topic};
+use sg_msgs::ports::{self, PortError, TopicPublisher, TopicSubscriber, newest};
+use sg_msgs::qos::{self, TopicPort};
 use sg_msgs::{ArmState, HfvcAction, ObjectEstimate, services};
 
 use crate::estimator::{ActionOutcome, Counters, Estimator, Skip, Update};
@@ -62,9 +59,6 @@ pub enum CreateError {
     /// The node could not be created.
     #[error(transparent)]
     Ipc(#[from] IpcError),
-    /// A topic could not be opened.
-    #[error(transparent)]
-    Topic(#[from] OpenTopicError),
     /// The measurement topic's name is invalid or is the estimator's own output.
     #[error("invalid measurement topic {0:?}")]
     MeasurementName(String),
@@ -77,47 +71,13 @@ pub enum CreateError {
         #[source]
         source: PublishSubscribeOpenOrCreateError,
     },
-    /// A publisher could not be created (a second estimator holds the single slot?).
-    #[error("cannot create the publisher of {topic}: {source}")]
-    Publisher {
-        /// Service name.
-        topic: &'static str,
-        /// iceoryx2's reason.
-        #[source]
-        source: PublisherCreateError,
-    },
-    /// A subscriber could not be created.
-    #[error("cannot create the subscriber of {topic}: {source}")]
-    Subscriber {
-        /// Service name.
-        topic: String,
-        /// iceoryx2's reason.
-        #[source]
-        source: SubscriberCreateError,
-    },
+    /// A topic or a port could not be opened (a second estimator holds the single-writer slot?).
+    #[error(transparent)]
+    Port(#[from] PortError),
 }
 
-/// Why a step failed.
-#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
-#[non_exhaustive]
-pub enum StepError {
-    /// Receiving from a topic failed.
-    #[error("cannot receive from {topic}: {source}")]
-    Receive {
-        /// Service name.
-        topic: String,
-        /// iceoryx2's reason.
-        #[source]
-        source: ReceiveError,
-    },
-    /// Sending the estimate failed.
-    #[error("cannot send on {}: {source}", services::OBJECT_ESTIMATE)]
-    Send {
-        /// iceoryx2's reason.
-        #[source]
-        source: SendError,
-    },
-}
+/// Why a step failed: receiving from or sending on a topic.
+pub type StepError = PortError;
 
 /// What one [`EstimatorService::step`] did.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
@@ -130,8 +90,8 @@ pub struct StepReport {
     pub new_action: bool,
 }
 
-type Sub<T> = Subscriber<ipc::Service, T, ()>;
-type Pub<T> = Publisher<ipc::Service, T, ()>;
+type Sub<T> = TopicSubscriber<T, ipc::Service>;
+type Pub<T> = TopicPublisher<T, ipc::Service>;
 
 /// The estimator process minus `main` (module docs).
 #[derive(Debug)]
@@ -147,7 +107,7 @@ pub struct EstimatorService<M> {
     skip_logged: bool,
     last_refresh: Option<Instant>,
     // Last: the ports above drop before their node.
-    _measurement_port: Option<PortFactory<ipc::Service, ObjectEstimate, ()>>,
+    _measurement_port: Option<TopicPort<ObjectEstimate, ipc::Service>>,
     _node: Node<ipc::Service>,
 }
 
@@ -163,23 +123,17 @@ impl<M: SceneModel> EstimatorService<M> {
         options: ServiceOptions,
     ) -> Result<Self, CreateError> {
         let node = ctx.create_node(NODE_NAME)?;
-        let arm_sub = subscriber(&qos::open_arm_state(&node)?, ArmState::SERVICE)?;
-        let action_sub = subscriber(&qos::open_plan_action(&node)?, HfvcAction::SERVICE)?;
+        let arm_sub = ports::open_subscriber(&node)?;
+        let action_sub = ports::open_subscriber(&node)?;
         let (measurement, measurement_port) = match &options.measurement_topic {
             Some(name) => {
                 let port = open_measurement(&node, name)?;
-                let sub = subscriber(&port, name)?;
+                let sub = ports::subscriber_named(&port, name)?;
                 (Some((name.clone(), sub)), Some(port))
             }
             None => (None, None),
         };
-        let estimate_pub = qos::open_object_estimate(&node)?
-            .publisher_builder()
-            .create()
-            .map_err(|source| CreateError::Publisher {
-                topic: ObjectEstimate::SERVICE,
-                source,
-            })?;
+        let estimate_pub = ports::open_publisher(&node)?;
         Ok(Self {
             arm_sub,
             action_sub,
@@ -213,19 +167,19 @@ impl<M: SceneModel> EstimatorService<M> {
     /// errors).
     pub fn step(&mut self) -> Result<StepReport, StepError> {
         let mut report = StepReport::default();
-        if let Some(action) = newest(&self.action_sub, HfvcAction::SERVICE)? {
+        if let Some(action) = newest(&self.action_sub)? {
             report.new_action = self.estimator.offer_action(&action) == Ok(ActionOutcome::Accepted);
             if report.new_action {
                 self.log_mode();
             }
         }
         if let Some((name, sub)) = &self.measurement
-            && let Some(measurement) = newest(sub, name)?
+            && let Some(measurement) = ports::newest_named(sub, name)?
         {
             // A refused measurement is counted by the estimator.
             let _ = self.estimator.offer_measurement(&measurement);
         }
-        let Some(arm) = newest(&self.arm_sub, ArmState::SERVICE)? else {
+        let Some(arm) = newest(&self.arm_sub)? else {
             return Ok(report);
         };
         let id = (arm.seq, arm.stamp_ns);
@@ -235,9 +189,7 @@ impl<M: SceneModel> EstimatorService<M> {
         self.last_offered = Some(id);
         match self.estimator.update(&arm) {
             Ok(update) => {
-                self.estimate_pub
-                    .send_copy(update.estimate)
-                    .map_err(|source| StepError::Send { source })?;
+                ports::send(&self.estimate_pub, update.estimate)?;
                 report.published = Some(update);
             }
             Err(skip) => {
@@ -328,7 +280,7 @@ pub fn summary_line(counters: &Counters) -> String {
 fn open_measurement(
     node: &Node<ipc::Service>,
     name: &str,
-) -> Result<PortFactory<ipc::Service, ObjectEstimate, ()>, CreateError> {
+) -> Result<TopicPort<ObjectEstimate, ipc::Service>, CreateError> {
     if name == services::OBJECT_ESTIMATE {
         return Err(CreateError::MeasurementName(name.to_owned()));
     }
@@ -343,33 +295,4 @@ fn open_measurement(
         name: name.to_owned(),
         source,
     })
-}
-
-fn subscriber<T: Topic>(
-    port: &PortFactory<ipc::Service, T, ()>,
-    topic: &str,
-) -> Result<Sub<T>, CreateError> {
-    port.subscriber_builder()
-        .create()
-        .map_err(|source| CreateError::Subscriber {
-            topic: topic.to_owned(),
-            source,
-        })
-}
-
-/// Receives until empty and keeps the newest payload (copied out, sample dropped at once).
-fn newest<T: Topic>(sub: &Sub<T>, topic: &str) -> Result<Option<T>, StepError> {
-    let mut newest = None;
-    loop {
-        match sub.receive() {
-            Ok(Some(sample)) => newest = Some(*sample.payload()),
-            Ok(None) => return Ok(newest),
-            Err(source) => {
-                return Err(StepError::Receive {
-                    topic: topic.to_owned(),
-                    source,
-                });
-            }
-        }
-    }
 }

@@ -1,13 +1,11 @@
 //! The `sg-pose-estimator` binary: ready line, SIGTERM exits 0 with the summary, a missing
 //! task file exits 1 naming it.
 
-mod common;
-
 use std::path::Path;
 use std::time::Duration;
 
-use common::procs::{Proc, TempDir};
 use sg_ipc::testing::IsolatedPrefix;
+use sg_system_tests::Proc;
 
 const SETUP: &str = "config/sim-finger-block.toml";
 
@@ -17,9 +15,6 @@ fn estimator_binary() -> &'static Path {
 
 #[test]
 fn sigterm_exits_cleanly_with_a_summary() {
-    let dir = TempDir::new("bin");
-    let task = dir.file("task.toml");
-    std::fs::write(&task, common::block_task_toml(common::HALF, 0.8)).expect("write task");
     let iso = IsolatedPrefix::new("pebin");
     let mut p = Proc::spawn(
         "estimator",
@@ -28,7 +23,7 @@ fn sigterm_exits_cleanly_with_a_summary() {
             "--setup",
             SETUP,
             "--task",
-            task.to_str().expect("utf-8"),
+            "config/tasks/finger-block-pivot.toml",
             "--iceoryx2-prefix",
             iso.prefix(),
         ],

@@ -4,7 +4,7 @@ use std::path::PathBuf;
 
 use clap::Parser;
 use sg_config::{ConfigError, RobotSetup, SimWorld};
-use sg_ipc::{IpcContext, IpcError, Shutdown};
+use sg_ipc::{IpcError, IpcFlags};
 
 use crate::service::{Pacing, RunSummary, ServiceError, SimConfig, SimService};
 
@@ -27,9 +27,9 @@ pub struct Cli {
     /// One tick per time step of wall-clock time (overrides the world's mode).
     #[arg(long)]
     pub realtime: bool,
-    /// iceoryx2 prefix (else `SG_IOX2_PREFIX`, else the setup's `process.iceoryx2_prefix`).
-    #[arg(long = "iceoryx2-prefix", value_name = "P")]
-    pub iceoryx2_prefix: Option<String>,
+    /// `--iceoryx2-prefix`.
+    #[command(flatten)]
+    pub ipc: IpcFlags,
     /// Write one JSON line per tick to this file (no wall-clock stamps).
     #[arg(long, value_name = "PATH")]
     pub trace: Option<PathBuf>,
@@ -103,30 +103,26 @@ pub fn load(cli: &Cli) -> Result<(RobotSetup, SimConfig), CliError> {
 /// Any [`CliError`]; the trace is flushed whenever the service got as far as running.
 pub fn run(cli: &Cli) -> Result<RunSummary, CliError> {
     let (setup, config) = load(cli)?;
-    let context = IpcContext::resolve(
-        cli.iceoryx2_prefix.as_deref(),
-        setup.process.iceoryx2_prefix.as_deref(),
-    )?;
-    let cleanup = context.cleanup_dead_nodes();
+    let started = cli.ipc.start(setup.process.iceoryx2_prefix.as_deref())?;
+    let cleanup = started.cleanup;
     if cleanup.removed > 0 || cleanup.failed > 0 {
         eprintln!(
             "sg-sim: removed the resources of {} dead node(s) ({} could not be removed)",
             cleanup.removed, cleanup.failed
         );
     }
-    let shutdown = Shutdown::install()?;
     let pacing = config.pacing;
-    let mut service = SimService::create(&context, config)?;
+    let mut service = SimService::create(&started.context, config)?;
     eprintln!(
         "sg-sim: ready ({}, prefix {}, {} Hz)",
         match pacing {
             Pacing::Lockstep => "lockstep",
             Pacing::Realtime => "realtime",
         },
-        context.prefix().unwrap_or("(iceoryx2 default)"),
+        started.context.prefix().unwrap_or("(iceoryx2 default)"),
         setup.rates.servo_hz
     );
-    let summary = service.run(&shutdown, cli.max_ticks)?;
+    let summary = service.run(&started.shutdown, cli.max_ticks)?;
     eprintln!("sg-sim: {}", describe(&summary));
     Ok(summary)
 }

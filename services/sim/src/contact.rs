@@ -1,95 +1,63 @@
-//! Contact candidates between the object and the other bodies: which feature pairs, their
-//! contact points, normals and signed gaps.
+//! Contact candidates between the object and the other bodies, in the simulator's policy: the
+//! geometry of the feature pairs is [`sg_geometry::contact_pairs`] (ARCHITECTURE.md §5), shared
+//! with the planner's scene builder; here are the candidate window, the reporting order and the
+//! names `SimTruth` gives the pairs.
 //!
-//! Pairs (ARCHITECTURE.md §5): object vertex vs environment segment, environment segment
-//! endpoint vs object edge, finger (disk) vs object edge, object vertex vs palm, palm endpoint
-//! vs object edge. The normal always points **into the object**; the left tangent is
-//! `t = ẑ × n`. A pair is a candidate when its point projects onto the segment or edge and its
-//! gap is within [`CONTACT_MARGIN_M`] either way (a gap far below zero is the far side of the
-//! polygon, not a contact).
+//! A pair is a candidate when its point projects onto the segment or edge and its gap is within
+//! [`CONTACT_MARGIN_M`] either way (a gap far below zero is the far side of the polygon, not a
+//! contact). Friction is the segment's (precomputed in [`Bodies`]) or the hand's.
 
-use serde::Serialize;
-use sg_geometry::{Pose2, Vector2, left_of};
+use sg_geometry::contact_pairs::{ContactBodies, GapWindow, Hand, ObjectPart, Segment};
+use sg_geometry::{Pose2, Vector2};
 use sg_msgs::{ContactBody, ObjectFeature};
 
 use crate::bodies::{Bodies, HandGeometry};
+
+pub use sg_geometry::contact_pairs::{ContactFeature, ContactGeometry};
 
 /// A pair is a candidate while its gap is at most this (m): 5 mm, a few ticks of the fastest
 /// approach (`max_speed_m_per_s · time_step_s` = 0.5 mm at the defaults), so no contact is
 /// missed between two ticks.
 pub const CONTACT_MARGIN_M: f64 = 5e-3;
 
-/// Slack on the projection parameter `s ∈ [0, 1]` (dimensionless): a point exactly at an end
-/// of an edge counts as inside despite rounding.
-const PROJECTION_SLACK: f64 = 1e-9;
+/// The candidate window: [`CONTACT_MARGIN_M`] of gap or of penetration.
+const CANDIDATE_WINDOW: GapWindow = GapWindow {
+    max_gap_m: CONTACT_MARGIN_M,
+    max_penetration_m: CONTACT_MARGIN_M,
+};
 
-/// One feature pair: which object feature touches which feature of which body. The identity
-/// of a contact across ticks (the classification window keys on it).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize)]
-#[serde(tag = "pair", rename_all = "snake_case")]
-pub enum ContactFeature {
-    /// Object vertex `vertex` on environment segment `segment`.
-    VertexOnSegment {
-        /// Environment segment index.
-        segment: usize,
-        /// Object vertex index.
-        vertex: usize,
-    },
-    /// Endpoint `endpoint` (0 start, 1 end) of environment segment `segment` on object edge
-    /// `edge` (from vertex `edge` to `edge + 1`).
-    SegmentEndOnEdge {
-        /// Environment segment index.
-        segment: usize,
-        /// 0 for the segment's start, 1 for its end.
-        endpoint: usize,
-        /// Object edge index.
-        edge: usize,
-    },
-    /// The finger on object edge `edge`.
-    FingerOnEdge {
-        /// Object edge index.
-        edge: usize,
-    },
-    /// Object vertex `vertex` on the palm.
-    VertexOnPalm {
-        /// Object vertex index.
-        vertex: usize,
-    },
-    /// Palm endpoint `endpoint` (0 start, 1 end) on object edge `edge`.
-    PalmEndOnEdge {
-        /// 0 for the palm's start, 1 for its end.
-        endpoint: usize,
-        /// Object edge index.
-        edge: usize,
-    },
-}
-
-impl ContactFeature {
+/// How the simulator's truth names and orders a [`ContactFeature`].
+pub trait TruthNaming {
     /// The body the object touches.
-    pub fn body(&self) -> ContactBody {
-        match self {
-            Self::VertexOnSegment { .. } | Self::SegmentEndOnEdge { .. } => {
-                ContactBody::Environment
-            }
-            _ => ContactBody::Hand,
-        }
-    }
-
+    fn body(&self) -> ContactBody;
     /// The object feature and its index.
-    pub fn object_feature(&self) -> (ObjectFeature, usize) {
-        match *self {
-            Self::VertexOnSegment { vertex, .. } | Self::VertexOnPalm { vertex } => {
-                (ObjectFeature::Vertex, vertex)
-            }
-            Self::SegmentEndOnEdge { edge, .. }
-            | Self::FingerOnEdge { edge }
-            | Self::PalmEndOnEdge { edge, .. } => (ObjectFeature::Edge, edge),
-        }
-    }
-
+    fn object_feature(&self) -> (ObjectFeature, usize);
     /// The other body's feature as `SimTruth` names it: the environment segment, or for the
     /// hand 0 (finger or palm segment), 1 / 2 (the palm's start / end point).
-    pub fn other_feature_index(&self) -> usize {
+    fn other_feature_index(&self) -> usize;
+    /// The reporting order: environment contacts first, then hand contacts, each by (other
+    /// feature, object feature), the segment endpoint last (it only tells apart two ends of
+    /// one segment on the same edge).
+    fn order_key(&self) -> (u8, usize, u8, usize, usize);
+}
+
+impl TruthNaming for ContactFeature {
+    fn body(&self) -> ContactBody {
+        if self.is_environment() {
+            ContactBody::Environment
+        } else {
+            ContactBody::Hand
+        }
+    }
+
+    fn object_feature(&self) -> (ObjectFeature, usize) {
+        match self.object_part() {
+            ObjectPart::Vertex(vertex) => (ObjectFeature::Vertex, vertex),
+            ObjectPart::Edge(edge) => (ObjectFeature::Edge, edge),
+        }
+    }
+
+    fn other_feature_index(&self) -> usize {
         match *self {
             Self::VertexOnSegment { segment, .. } | Self::SegmentEndOnEdge { segment, .. } => {
                 segment
@@ -99,10 +67,7 @@ impl ContactFeature {
         }
     }
 
-    /// The reporting order: environment contacts first, then hand contacts, each by (other
-    /// feature, object feature), the segment endpoint last (it only tells apart two ends of
-    /// one segment on the same edge).
-    pub fn order_key(&self) -> (u8, usize, u8, usize, usize) {
+    fn order_key(&self) -> (u8, usize, u8, usize, usize) {
         let (feature, index) = self.object_feature();
         let endpoint = match *self {
             Self::SegmentEndOnEdge { endpoint, .. } => endpoint,
@@ -118,53 +83,6 @@ impl ContactFeature {
     }
 }
 
-/// The geometry of one feature pair at one configuration.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct ContactGeometry {
-    /// The pair.
-    pub feature: ContactFeature,
-    /// The object's contact point in the world (m).
-    pub p_world_object: Vector2<f64>,
-    /// The other body's contact point in the world (m).
-    pub p_world_other: Vector2<f64>,
-    /// Unit normal into the object, in the world.
-    pub normal_into_object: Vector2<f64>,
-    /// Signed gap along the normal (m; negative is penetration).
-    pub gap_m: f64,
-    /// Where the point projects on the segment or edge (0 at its start, 1 at its end).
-    pub projection: f64,
-    /// Friction coefficient of the pair.
-    pub mu: f64,
-}
-
-impl ContactGeometry {
-    /// The left tangent `ẑ × n`.
-    pub fn tangent(&self) -> Vector2<f64> {
-        left_of(&self.normal_into_object)
-    }
-
-    /// Whether the pair is close enough and projects inside to be a contact.
-    fn is_candidate(&self) -> bool {
-        self.gap_m.abs() <= CONTACT_MARGIN_M
-            && (-PROJECTION_SLACK..=1.0 + PROJECTION_SLACK).contains(&self.projection)
-    }
-}
-
-/// The point `p` against the segment `a → b`: projection parameter, foot point, unit left
-/// normal of `a → b` and the signed distance of `p` along it.
-fn against_segment(
-    p: &Vector2<f64>,
-    a: &Vector2<f64>,
-    b: &Vector2<f64>,
-) -> (f64, Vector2<f64>, Vector2<f64>, f64) {
-    let d = b - a;
-    let length_sq = d.norm_squared();
-    let s = (p - a).dot(&d) / length_sq;
-    let foot = a + d * s;
-    let left = left_of(&d) / length_sq.sqrt();
-    (s, foot, left, (p - a).dot(&left))
-}
-
 /// The world positions of the object's vertices.
 pub fn object_vertices_in_world(bodies: &Bodies, world_from_object: &Pose2) -> Vec<Vector2<f64>> {
     bodies
@@ -175,66 +93,50 @@ pub fn object_vertices_in_world(bodies: &Bodies, world_from_object: &Pose2) -> V
         .collect()
 }
 
-/// Edge `edge` of the object in the world: (start, end) vertex.
-fn edge(vertices: &[Vector2<f64>], edge: usize) -> Option<(Vector2<f64>, Vector2<f64>)> {
-    let n = vertices.len();
-    Some((*vertices.get(edge)?, *vertices.get((edge + 1) % n)?))
+/// The environment segments as the shared geometry takes them.
+fn segments(bodies: &Bodies) -> Vec<Segment> {
+    bodies
+        .environment
+        .iter()
+        .map(|seg| Segment {
+            start_in_world_m: seg.start_in_world_m,
+            end_in_world_m: seg.end_in_world_m,
+            endpoint_active: seg.endpoint_active,
+            mu: seg.mu,
+        })
+        .collect()
 }
 
-/// A point of another body against object edge `(a, b)`: the edge's left normal points into
-/// the (counter-clockwise) polygon, so the gap is minus the distance along it; `offset` is a
-/// finger radius.
-fn point_on_edge(
-    feature: ContactFeature,
-    point: &Vector2<f64>,
-    (a, b): (Vector2<f64>, Vector2<f64>),
-    offset_m: f64,
-    mu: f64,
-) -> ContactGeometry {
-    let (s, foot, inward, distance_in) = against_segment(point, &a, &b);
-    ContactGeometry {
-        feature,
-        p_world_object: foot,
-        p_world_other: point + inward * offset_m,
-        normal_into_object: inward,
-        gap_m: -distance_in - offset_m,
-        projection: s,
-        mu,
-    }
-}
-
-/// An object vertex against segment `a → b` whose free (object) side is its left.
-fn vertex_on_segment(
-    feature: ContactFeature,
-    vertex: &Vector2<f64>,
-    a: &Vector2<f64>,
-    b: &Vector2<f64>,
-    mu: f64,
-) -> ContactGeometry {
-    let (s, foot, left, distance) = against_segment(vertex, a, b);
-    ContactGeometry {
-        feature,
-        p_world_object: *vertex,
-        p_world_other: foot,
-        normal_into_object: left,
-        gap_m: distance,
-        projection: s,
-        mu,
-    }
-}
-
-/// The palm's endpoints in the world, if the hand is a palm.
-fn palm_in_world(bodies: &Bodies, world_from_tip: &Pose2) -> Option<[Vector2<f64>; 2]> {
+/// The hand in the world at `world_from_tip`.
+fn hand(bodies: &Bodies, world_from_tip: &Pose2) -> Hand {
     match bodies.hand {
+        HandGeometry::Finger { radius_m } => Hand::finger(world_from_tip, radius_m, bodies.mu_hand),
         HandGeometry::Palm {
             start_in_tip_m,
             end_in_tip_m,
-        } => Some([
-            world_from_tip.transform_point(&start_in_tip_m),
-            world_from_tip.transform_point(&end_in_tip_m),
-        ]),
-        HandGeometry::Finger { .. } => None,
+        } => Hand::palm(
+            world_from_tip,
+            &start_in_tip_m,
+            &end_in_tip_m,
+            bodies.mu_hand,
+        ),
     }
+}
+
+/// `f` on the bodies at the given poses.
+fn with_bodies<T>(
+    bodies: &Bodies,
+    world_from_object: &Pose2,
+    world_from_tip: &Pose2,
+    f: impl FnOnce(&ContactBodies<'_>) -> T,
+) -> T {
+    let vertices = object_vertices_in_world(bodies, world_from_object);
+    let environment = segments(bodies);
+    f(&ContactBodies {
+        object_vertices_in_world_m: &vertices,
+        environment: &environment,
+        hand: Some(hand(bodies, world_from_tip)),
+    })
 }
 
 /// The geometry of `feature` at the given poses, whatever its gap; `None` when the feature
@@ -245,107 +147,9 @@ pub fn evaluate(
     world_from_object: &Pose2,
     world_from_tip: &Pose2,
 ) -> Option<ContactGeometry> {
-    let vertices = object_vertices_in_world(bodies, world_from_object);
-    evaluate_with(bodies, feature, &vertices, world_from_tip)
-}
-
-fn evaluate_with(
-    bodies: &Bodies,
-    feature: ContactFeature,
-    vertices: &[Vector2<f64>],
-    world_from_tip: &Pose2,
-) -> Option<ContactGeometry> {
-    match feature {
-        ContactFeature::VertexOnSegment { segment, vertex } => {
-            let seg = bodies.environment.get(segment)?;
-            Some(vertex_on_segment(
-                feature,
-                vertices.get(vertex)?,
-                &seg.start_in_world_m,
-                &seg.end_in_world_m,
-                seg.mu,
-            ))
-        }
-        ContactFeature::SegmentEndOnEdge {
-            segment,
-            endpoint,
-            edge: e,
-        } => {
-            let seg = bodies.environment.get(segment)?;
-            let point = [seg.start_in_world_m, seg.end_in_world_m]
-                .get(endpoint)?
-                .to_owned();
-            Some(point_on_edge(
-                feature,
-                &point,
-                edge(vertices, e)?,
-                0.0,
-                seg.mu,
-            ))
-        }
-        ContactFeature::FingerOnEdge { edge: e } => match bodies.hand {
-            HandGeometry::Finger { radius_m } => Some(point_on_edge(
-                feature,
-                &world_from_tip.translation,
-                edge(vertices, e)?,
-                radius_m,
-                bodies.mu_hand,
-            )),
-            HandGeometry::Palm { .. } => None,
-        },
-        ContactFeature::VertexOnPalm { vertex } => {
-            let [a, b] = palm_in_world(bodies, world_from_tip)?;
-            Some(vertex_on_segment(
-                feature,
-                vertices.get(vertex)?,
-                &a,
-                &b,
-                bodies.mu_hand,
-            ))
-        }
-        ContactFeature::PalmEndOnEdge { endpoint, edge: e } => {
-            let point = *palm_in_world(bodies, world_from_tip)?.get(endpoint)?;
-            Some(point_on_edge(
-                feature,
-                &point,
-                edge(vertices, e)?,
-                0.0,
-                bodies.mu_hand,
-            ))
-        }
-    }
-}
-
-/// Every feature pair the bodies have, in reporting order.
-fn all_features(bodies: &Bodies) -> Vec<ContactFeature> {
-    let n = bodies.object.vertex_count();
-    let mut features = Vec::new();
-    for (segment, seg) in bodies.environment.iter().enumerate() {
-        features.extend((0..n).map(|vertex| ContactFeature::VertexOnSegment { segment, vertex }));
-        for endpoint in 0..2 {
-            if seg.endpoint_active[endpoint] {
-                features.extend((0..n).map(|edge| ContactFeature::SegmentEndOnEdge {
-                    segment,
-                    endpoint,
-                    edge,
-                }));
-            }
-        }
-    }
-    match bodies.hand {
-        HandGeometry::Finger { .. } => {
-            features.extend((0..n).map(|edge| ContactFeature::FingerOnEdge { edge }));
-        }
-        HandGeometry::Palm { .. } => {
-            features.extend((0..n).map(|vertex| ContactFeature::VertexOnPalm { vertex }));
-            for endpoint in 0..2 {
-                features
-                    .extend((0..n).map(|edge| ContactFeature::PalmEndOnEdge { endpoint, edge }));
-            }
-        }
-    }
-    features.sort_by_key(ContactFeature::order_key);
-    features
+    with_bodies(bodies, world_from_object, world_from_tip, |b| {
+        b.evaluate(feature)
+    })
 }
 
 /// The contact candidates at the given poses, in reporting order (environment first, then
@@ -355,12 +159,11 @@ pub fn candidates(
     world_from_object: &Pose2,
     world_from_tip: &Pose2,
 ) -> Vec<ContactGeometry> {
-    let vertices = object_vertices_in_world(bodies, world_from_object);
-    all_features(bodies)
-        .into_iter()
-        .filter_map(|f| evaluate_with(bodies, f, &vertices, world_from_tip))
-        .filter(ContactGeometry::is_candidate)
-        .collect()
+    let mut found = with_bodies(bodies, world_from_object, world_from_tip, |b| {
+        b.detect(&CANDIDATE_WINDOW)
+    });
+    found.sort_by_key(|c| c.feature.order_key());
+    found
 }
 
 #[cfg(test)]
@@ -370,6 +173,33 @@ mod tests {
 
     fn pose(x: f64, y: f64, theta: f64) -> Pose2 {
         Pose2::new(theta, Vector2::new(x, y))
+    }
+
+    #[test]
+    fn a_feature_serializes_as_the_trace_names_it() {
+        let json = |f: ContactFeature| serde_json::to_string(&f).expect("serializes");
+        assert_eq!(
+            json(ContactFeature::VertexOnSegment {
+                segment: 0,
+                vertex: 1
+            }),
+            r#"{"pair":"vertex_on_segment","segment":0,"vertex":1}"#
+        );
+        assert_eq!(
+            json(ContactFeature::SegmentEndOnEdge {
+                segment: 2,
+                endpoint: 1,
+                edge: 3
+            }),
+            r#"{"pair":"segment_end_on_edge","segment":2,"endpoint":1,"edge":3}"#
+        );
+        assert_eq!(
+            json(ContactFeature::PalmEndOnEdge {
+                endpoint: 0,
+                edge: 1
+            }),
+            r#"{"pair":"palm_end_on_edge","endpoint":0,"edge":1}"#
+        );
     }
 
     #[test]

@@ -23,14 +23,11 @@ use std::path::PathBuf;
 use std::time::Duration;
 
 use iceoryx2::node::Node;
-use iceoryx2::port::publisher::Publisher;
-use iceoryx2::port::subscriber::Subscriber;
-use iceoryx2::port::update_connections::UpdateConnections;
 use iceoryx2::service::ipc;
 use sg_config::{RobotSetup, SimMode, SimWorld};
 use sg_geometry::TaskPlane;
 use sg_ipc::{IpcContext, IpcError, LoopStats, Shutdown, WindowSummary, monotonic_now_ns};
-use sg_msgs::qos::{self, OpenTopicError};
+use sg_msgs::ports::{self, PortError, TopicPublisher, TopicSubscriber};
 use sg_msgs::{ArmCommand, ArmState, DriverStatus, FtSample, SimTruth, SolverStatus};
 
 use crate::command::{self, CommandError, FlangeCommand};
@@ -114,25 +111,10 @@ pub enum ServiceError {
     /// The node could not be created.
     #[error(transparent)]
     Ipc(#[from] IpcError),
-    /// A topic could not be opened.
+    /// A topic or a port could not be opened (another driver already publishes?), or a sample
+    /// could not be sent or received.
     #[error(transparent)]
-    Topic(#[from] OpenTopicError),
-    /// A port could not be created (another driver already publishes?).
-    #[error("cannot create the {port} port: {reason}")]
-    Port {
-        /// Which port.
-        port: &'static str,
-        /// iceoryx2's reason.
-        reason: String,
-    },
-    /// A sample could not be sent or received.
-    #[error("{port}: {reason}")]
-    Transfer {
-        /// Which port.
-        port: &'static str,
-        /// iceoryx2's reason.
-        reason: String,
-    },
+    Port(#[from] PortError),
     /// The trace file could not be written.
     #[error("trace file: {0}")]
     Trace(#[from] std::io::Error),
@@ -181,10 +163,10 @@ pub struct RunSummary {
 /// The simulator process: a [`Simulator`] behind the driver's iceoryx2 ports.
 #[derive(Debug)]
 pub struct SimService {
-    ft_publisher: Publisher<ipc::Service, FtSample, ()>,
-    state_publisher: Publisher<ipc::Service, ArmState, ()>,
-    truth_publisher: Publisher<ipc::Service, SimTruth, ()>,
-    command_subscriber: Subscriber<ipc::Service, ArmCommand, ()>,
+    ft_publisher: TopicPublisher<FtSample, ipc::Service>,
+    state_publisher: TopicPublisher<ArmState, ipc::Service>,
+    truth_publisher: TopicPublisher<SimTruth, ipc::Service>,
+    command_subscriber: TopicSubscriber<ArmCommand, ipc::Service>,
     sim: Simulator,
     plane: TaskPlane,
     pacing: Pacing,
@@ -202,10 +184,6 @@ pub struct SimService {
     object_start: [f64; 3],
     // Dropped last: the ports above belong to it.
     _node: Node<ipc::Service>,
-}
-
-fn port_error(port: &'static str) -> impl FnOnce(String) -> ServiceError {
-    move |reason| ServiceError::Port { port, reason }
 }
 
 /// Seconds to whole nanoseconds (saturating; the inputs are validated positive).
@@ -232,22 +210,10 @@ impl SimService {
             None => None,
         };
         let node = context.create_node(NODE_NAME)?;
-        let ft_publisher = qos::open_arm_ft(&node)?
-            .publisher_builder()
-            .create()
-            .map_err(|e| port_error("sg/arm/ft publisher")(format!("{e:?}")))?;
-        let state_publisher = qos::open_arm_state(&node)?
-            .publisher_builder()
-            .create()
-            .map_err(|e| port_error("sg/arm/state publisher")(format!("{e:?}")))?;
-        let truth_publisher = qos::open_sim_truth(&node)?
-            .publisher_builder()
-            .create()
-            .map_err(|e| port_error("sg/sim/truth publisher")(format!("{e:?}")))?;
-        let command_subscriber = qos::open_arm_command(&node)?
-            .subscriber_builder()
-            .create()
-            .map_err(|e| port_error("sg/arm/command subscriber")(format!("{e:?}")))?;
+        let ft_publisher = ports::open_publisher(&node)?;
+        let state_publisher = ports::open_publisher(&node)?;
+        let truth_publisher = ports::open_publisher(&node)?;
+        let command_subscriber = ports::open_subscriber(&node)?;
         let start_ns = monotonic_now_ns();
         let object_start = crate::truth::plane_pose(&sim.report().world_from_object);
         let mut service = Self {
@@ -301,7 +267,7 @@ impl SimService {
     ///
     /// # Errors
     ///
-    /// [`ServiceError::Transfer`] when receiving or publishing fails, [`ServiceError::Trace`].
+    /// [`ServiceError::Port`] when receiving or publishing fails, [`ServiceError::Trace`].
     pub fn step(&mut self) -> Result<StepOutcome, ServiceError> {
         match self.pacing {
             Pacing::Lockstep => {
@@ -443,19 +409,7 @@ impl SimService {
 
     /// Everything waiting on the command topic; the newest.
     fn receive_newest(&mut self) -> Result<Option<ArmCommand>, ServiceError> {
-        let mut newest = None;
-        loop {
-            match self.command_subscriber.receive() {
-                Ok(Some(sample)) => newest = Some(*sample.payload()),
-                Ok(None) => return Ok(newest),
-                Err(e) => {
-                    return Err(ServiceError::Transfer {
-                        port: "sg/arm/command",
-                        reason: format!("{e:?}"),
-                    });
-                }
-            }
-        }
+        Ok(ports::newest(&self.command_subscriber)?)
     }
 
     /// Lockstep: the newest received command answering the latest state, if any; the others
@@ -463,44 +417,21 @@ impl SimService {
     fn receive_answer(&mut self) -> Result<Option<ArmCommand>, ServiceError> {
         let expected = self.published_seq();
         let mut answer = None;
-        loop {
-            match self.command_subscriber.receive() {
-                Ok(Some(sample)) => {
-                    let command = *sample.payload();
-                    if command.answers_state_seq == expected {
-                        answer = Some(command);
-                    } else {
-                        self.counters.stale_answers += 1;
-                    }
-                }
-                Ok(None) => return Ok(answer),
-                Err(e) => {
-                    return Err(ServiceError::Transfer {
-                        port: "sg/arm/command",
-                        reason: format!("{e:?}"),
-                    });
-                }
+        while let Some(command) = ports::receive(&self.command_subscriber)? {
+            if command.answers_state_seq == expected {
+                answer = Some(command);
+            } else {
+                self.counters.stale_answers += 1;
             }
         }
+        Ok(answer)
     }
 
     /// Lets late subscribers connect (and get the newest sample from the history).
     fn refresh_connections(&self) -> Result<(), ServiceError> {
-        let transfer = |port: &'static str| {
-            move |e: iceoryx2::port::update_connections::ConnectionFailure| ServiceError::Transfer {
-                port,
-                reason: format!("{e:?}"),
-            }
-        };
-        self.ft_publisher
-            .update_connections()
-            .map_err(transfer("sg/arm/ft"))?;
-        self.state_publisher
-            .update_connections()
-            .map_err(transfer("sg/arm/state"))?;
-        self.truth_publisher
-            .update_connections()
-            .map_err(transfer("sg/sim/truth"))
+        ports::update_connections(&self.ft_publisher)?;
+        ports::update_connections(&self.state_publisher)?;
+        Ok(ports::update_connections(&self.truth_publisher)?)
     }
 
     /// The stamp of the current tick: the simulated clock in lockstep, now in real time.
@@ -517,29 +448,14 @@ impl SimService {
     fn publish(&mut self) -> Result<(), ServiceError> {
         let report = self.sim.report();
         let seq = report.tick + 1;
-        let send_error = |port: &'static str| {
-            move |e: iceoryx2::port::SendError| ServiceError::Transfer {
-                port,
-                reason: format!("{e:?}"),
-            }
-        };
         let stamp = self.stamp_ns();
-        self.ft_publisher
-            .send_copy(truth::ft_sample(report, seq, stamp))
-            .map_err(send_error("sg/arm/ft"))?;
+        ports::send(&self.ft_publisher, truth::ft_sample(report, seq, stamp))?;
         let stamp = self.stamp_ns();
-        self.state_publisher
-            .send_copy(truth::arm_state(
-                report,
-                &self.plane,
-                seq,
-                stamp,
-                self.status,
-            ))
-            .map_err(send_error("sg/arm/state"))?;
-        self.truth_publisher
-            .send_copy(truth::sim_truth(report, seq, stamp))
-            .map_err(send_error("sg/sim/truth"))?;
+        ports::send(
+            &self.state_publisher,
+            truth::arm_state(report, &self.plane, seq, stamp, self.status),
+        )?;
+        ports::send(&self.truth_publisher, truth::sim_truth(report, seq, stamp))?;
         if let Some(trace) = &mut self.trace {
             trace.write(report)?;
         }

@@ -375,7 +375,7 @@ impl Simulator {
         for contact in contacts {
             let r_object = contact.p_world_object - self.world_from_object.translation;
             let r_tip = contact.p_world_other - tip.translation;
-            let on_hand = contact.feature.body() == sg_msgs::ContactBody::Hand;
+            let on_hand = !contact.feature.is_environment();
             for g in Self::cone_edges(contact) {
                 let object_row = contact_screw(&r_object, &g);
                 let mut coefficients = [0.0; VARIABLES];
@@ -433,7 +433,7 @@ impl Simulator {
                 dq_object,
                 &(contact.p_world_object - before_object.translation),
             );
-            if contact.feature.body() == sg_msgs::ContactBody::Hand {
+            if !contact.feature.is_environment() {
                 relative -=
                     point_displacement(dq_tip, &(contact.p_world_other - before_tip.translation));
             }

@@ -8,6 +8,7 @@ use sg_msgs::{
 };
 
 use crate::TickReport;
+use crate::contact::TruthNaming;
 
 /// A planar pose as the wire carries it: `[x_m, y_m, theta_rad]`.
 pub fn plane_pose(p: &Pose2) -> [f64; 3] {

@@ -5,6 +5,7 @@ use sg_config::{FtSensor, SimWorld};
 use sg_geometry::{Pose2, TaskPlane, Vector2, rotate};
 use sg_msgs::{ContactBody, ModeLetter, SolverStatus};
 use sg_sim::command::{self, servo_command};
+use sg_sim::contact::TruthNaming;
 use sg_sim::{ContactFeature, ContactReport, Simulator, TickReport};
 
 const G: f64 = 9.81;

@@ -3,16 +3,16 @@
 //! ready; each poll drains every topic (latest-value: at most the newest sample waits).
 
 use iceoryx2::node::Node;
-use iceoryx2::port::subscriber::Subscriber;
 use iceoryx2::service::ipc;
 use sg_ipc::IpcContext;
-use sg_msgs::qos::{self, Topic};
+use sg_msgs::ports::{self, PortError, TopicSubscriber};
+use sg_msgs::qos::Topic;
 use sg_msgs::{ExecutorStatus, PlannerStatus, SimTruth};
 
 use super::mode_match::SceneContacts;
 use super::summary::Accumulator;
 
-type Sub<T> = Subscriber<ipc::Service, T, ()>;
+type Sub<T> = TopicSubscriber<T, ipc::Service>;
 
 /// Why the monitor could not be opened.
 #[derive(Debug, thiserror::Error)]
@@ -21,17 +21,10 @@ pub enum MonitorError {
     /// The node could not be created.
     #[error(transparent)]
     Ipc(#[from] sg_ipc::IpcError),
-    /// A topic could not be opened (incompatible QoS or payload version?).
+    /// A topic or its subscriber could not be opened (incompatible QoS, or the topic's
+    /// subscriber slots are full?).
     #[error(transparent)]
-    Topic(#[from] qos::OpenTopicError),
-    /// A subscriber could not be created (the topic's subscriber slots are full?).
-    #[error("cannot subscribe to {service}: {reason}")]
-    Subscriber {
-        /// The service name.
-        service: &'static str,
-        /// iceoryx2's reason.
-        reason: String,
-    },
+    Port(#[from] PortError),
 }
 
 /// Subscribers of the topics the summary needs.
@@ -45,24 +38,11 @@ pub struct Monitor {
     _node: Node<ipc::Service>,
 }
 
-fn subscribe<T: Topic>(port: &qos::TopicPort<T, ipc::Service>) -> Result<Sub<T>, MonitorError> {
-    port.subscriber_builder()
-        .create()
-        .map_err(|e| MonitorError::Subscriber {
-            service: T::SERVICE,
-            reason: format!("{e:?}"),
-        })
-}
-
 /// Drains `sub`, handing every sample to `each`; counts receive errors.
 fn drain<T: Topic>(sub: &Sub<T>, errors: &mut u64, mut each: impl FnMut(&T)) {
     loop {
-        match sub.receive() {
-            Ok(Some(sample)) => {
-                let payload = *sample.payload();
-                drop(sample);
-                each(&payload);
-            }
+        match ports::receive(sub) {
+            Ok(Some(payload)) => each(&payload),
             Ok(None) => break,
             Err(_) => {
                 *errors += 1;
@@ -80,10 +60,10 @@ impl Monitor {
     /// [`MonitorError`].
     pub fn open(ctx: &IpcContext, with_truth: bool) -> Result<Self, MonitorError> {
         let node = ctx.create_node("sg_launch")?;
-        let plan = subscribe(&qos::open_plan_status(&node)?)?;
-        let executor = subscribe(&qos::open_executor_status(&node)?)?;
+        let plan = ports::open_subscriber(&node)?;
+        let executor = ports::open_subscriber(&node)?;
         let truth = if with_truth {
-            Some(subscribe(&qos::open_sim_truth(&node)?)?)
+            Some(ports::open_subscriber(&node)?)
         } else {
             None
         };

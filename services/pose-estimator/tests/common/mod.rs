@@ -3,8 +3,6 @@
 
 #![allow(dead_code)] // each test file uses part of it
 
-pub mod procs;
-
 use nalgebra::Isometry3;
 use sg_geometry::{Pose2, TaskPlane, ToolPose, Vector2};
 use sg_msgs::{ArmState, DriverStatus, HfvcAction, ObjectEstimate, mode};

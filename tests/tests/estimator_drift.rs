@@ -1,19 +1,18 @@
-//! The estimator's drift against the simulator's truth, over the real processes in lockstep
-//! (issue 6, item 3): `sg-sim` (the Fig. 7 block, `config/sim-finger-block.toml`), `sg action
+//! The pose estimator's drift against the simulator's truth, over the real processes in
+//! lockstep (issue 6, item 3): `sg-sim` (the Fig. 7 block, `config/sim-finger-block.toml`), `sg action
 //! publish` with the action `sg plan` selects for a shipped scene, `sg-hfvc-executor`, and
 //! `sg-pose-estimator`, each under the test's own iceoryx2 prefix. Estimates and `sg/sim/truth`
 //! are matched by stamp (same tick, same stamp); the drift is printed and held to a generous
 //! bound. Run with `--nocapture` to see the numbers.
 
-mod common;
-
 use std::collections::HashMap;
-use std::process::Command;
 use std::time::{Duration, Instant};
 
-use common::procs::{Proc, TempDir, binary, workspace};
 use sg_ipc::testing::IsolatedPrefix;
 use sg_msgs::{ObjectEstimate, SimTruth, qos};
+use sg_system_tests::{
+    Proc, TempDir, binary, fixed_action, lockstep_executor, lockstep_sim, plan_file,
+};
 
 const SETUP: &str = "config/sim-finger-block.toml";
 
@@ -23,8 +22,8 @@ struct Run {
     scene: &'static str,
     /// Simulator world.
     world: &'static str,
-    /// Table friction of the estimator's task (as the world's).
-    mu_e: f64,
+    /// The estimator's task (its table friction is the world's).
+    task: &'static str,
     /// Simulated ticks.
     ticks: u64,
     /// `--priority` of the estimator.
@@ -50,69 +49,30 @@ fn errors(estimate: &ObjectEstimate, truth: &SimTruth) -> (f64, f64) {
     let [tx, ty, tt] = truth.object_pose_in_plane;
     (
         (ex - tx).hypot(ey - ty),
-        sg_pose_estimator::se2::wrap_angle(et - tt).abs(),
+        (et - tt).sin().atan2((et - tt).cos()).abs(),
     )
 }
 
 fn run(tag: &str, run: &Run) -> Drift {
     let dir = TempDir::new(tag);
-    let plan = dir.file("plan.json");
-    let output = Command::new(binary("sg"))
-        .args(["plan", run.scene])
-        .current_dir(workspace())
-        .output()
-        .expect("run sg plan");
-    assert!(
-        output.status.success(),
-        "sg plan: {}",
-        String::from_utf8_lossy(&output.stderr)
-    );
-    std::fs::write(&plan, &output.stdout).expect("write the plan");
-    let task = dir.file("finger_block.toml");
-    std::fs::write(&task, common::block_task_toml(common::HALF, run.mu_e)).expect("write task");
-
+    let plan = plan_file(run.scene, &dir);
     let iso = IsolatedPrefix::new(tag);
     let prefix = iso.prefix();
     let ticks = run.ticks.to_string();
-    let mut sim = Proc::spawn(
-        "sim",
-        &binary("sg-sim"),
-        &[
-            "--setup",
-            SETUP,
-            "--world",
-            run.world,
-            "--lockstep",
-            "--max-ticks",
-            &ticks,
-            "--iceoryx2-prefix",
-            prefix,
-        ],
+    let mut sim = lockstep_sim(
+        SETUP,
+        &["--world", run.world, "--max-ticks", &ticks],
+        prefix,
     );
-    sim.wait_for_line("ready", Duration::from_secs(60));
-    let plan_arg = plan.to_str().expect("utf-8 path");
-    let mut action = Proc::spawn(
-        "action",
-        &binary("sg"),
-        &[
-            "action",
-            "publish",
-            plan_arg,
-            "--valid-for-s",
-            "3600",
-            "--iceoryx2-prefix",
-            prefix,
-        ],
-    );
-    action.wait_for_line("sg action publish", Duration::from_secs(60));
+    let mut action = fixed_action(&plan, prefix);
     let mut estimator = Proc::spawn(
         "estimator",
-        std::path::Path::new(env!("CARGO_BIN_EXE_sg-pose-estimator")),
+        &binary("sg-pose-estimator"),
         &[
             "--setup",
             SETUP,
             "--task",
-            task.to_str().expect("utf-8 path"),
+            run.task,
             "--priority",
             run.priority,
             "--iceoryx2-prefix",
@@ -135,20 +95,7 @@ fn run(tag: &str, run: &Run) -> Drift {
         .subscriber_builder()
         .create()
         .expect("subscriber");
-    let mut executor = Proc::spawn(
-        "executor",
-        &binary("sg-hfvc-executor"),
-        &[
-            "--setup",
-            SETUP,
-            "--clock",
-            "driver",
-            "--arm",
-            "--wait-for-action",
-            "--iceoryx2-prefix",
-            prefix,
-        ],
-    );
+    let mut executor = lockstep_executor(SETUP, prefix);
 
     let mut truths: HashMap<u64, SimTruth> = HashMap::new();
     let mut estimates: HashMap<u64, ObjectEstimate> = HashMap::new();
@@ -165,7 +112,7 @@ fn run(tag: &str, run: &Run) -> Drift {
             let e = *s.payload();
             estimates.insert(e.stamp_ns, e);
         }
-        if sim_done.is_none() && sim.try_exit().is_some() {
+        if sim_done.is_none() && !sim.is_running() {
             sim_done = Some(Instant::now());
         }
         // After the simulator's last tick, give the estimator a moment for its last state.
@@ -263,7 +210,7 @@ fn sff_pivot_drift_against_truth() {
     let mut pivot = Run {
         scene: "config/scenes/finger_block_sff.json",
         world: "config/worlds/finger-block.toml",
-        mu_e: 0.8,
+        task: "config/tasks/finger-block-pivot.toml",
         ticks: 1_100,
         priority: "environment-first",
     };
@@ -292,7 +239,7 @@ fn llf_slide_drift_against_truth() {
         &Run {
             scene: "config/scenes/finger_block_llf.json",
             world: "config/worlds/finger-block-slide.toml",
-            mu_e: 0.3,
+            task: "config/tasks/finger-block-slide.toml",
             ticks: 500,
             priority: "environment-first",
         },

@@ -1,0 +1,126 @@
+//! What every service binary does around its service: the `--iceoryx2-prefix` flag
+//! ([`IpcFlags`]), the start sequence ([`IpcFlags::start`]: context, dead-node cleanup, the
+//! shutdown flag) and the exit ([`exit_code`]: the error and its sources on one stderr line).
+
+use std::error::Error;
+use std::process::ExitCode;
+
+use crate::{CleanupReport, IpcContext, IpcError, Shutdown};
+
+/// The iceoryx2 flags of a service binary (`#[command(flatten)]` it into the `Cli`).
+#[derive(Debug, Clone, Default, PartialEq, Eq, clap::Args)]
+pub struct IpcFlags {
+    /// iceoryx2 `global.prefix` (default: $SG_IOX2_PREFIX, then the setup's
+    /// `process.iceoryx2_prefix`, then iceoryx2's default).
+    #[arg(long, value_name = "P")]
+    pub iceoryx2_prefix: Option<String>,
+}
+
+/// A started process: its iceoryx2 context, what the dead-node sweep did, the shutdown flag.
+#[derive(Debug)]
+pub struct Started {
+    /// The context of every node the process creates.
+    pub context: IpcContext,
+    /// The dead-node sweep done before any node was created.
+    pub cleanup: CleanupReport,
+    /// Set by Ctrl-C or SIGTERM.
+    pub shutdown: Shutdown,
+}
+
+impl IpcFlags {
+    /// The context these flags select, with `setup_prefix` (the setup's
+    /// `process.iceoryx2_prefix`) as the fallback ([`IpcContext::resolve`]).
+    ///
+    /// # Errors
+    ///
+    /// [`IpcError::InvalidPrefix`].
+    pub fn context(&self, setup_prefix: Option<&str>) -> Result<IpcContext, IpcError> {
+        IpcContext::resolve(self.iceoryx2_prefix.as_deref(), setup_prefix)
+    }
+
+    /// The start of a service process: [`Self::context`], then
+    /// [`IpcContext::cleanup_dead_nodes`] (a restarted process finds its ports free), then
+    /// [`Shutdown::install`].
+    ///
+    /// # Errors
+    ///
+    /// [`IpcError::InvalidPrefix`], [`IpcError::SignalHandler`].
+    pub fn start(&self, setup_prefix: Option<&str>) -> Result<Started, IpcError> {
+        let context = self.context(setup_prefix)?;
+        let cleanup = context.cleanup_dead_nodes();
+        let shutdown = Shutdown::install()?;
+        Ok(Started {
+            context,
+            cleanup,
+            shutdown,
+        })
+    }
+}
+
+/// The exit of a service binary's `main`: success, or `NAME: error: E: SOURCE: SOURCE…` on one
+/// stderr line (every source of the chain) and failure.
+pub fn exit_code(name: &str, result: Result<(), Box<dyn Error>>) -> ExitCode {
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("{}", error_line(name, e.as_ref()));
+            ExitCode::FAILURE
+        }
+    }
+}
+
+/// The line [`exit_code`] prints for `e`.
+#[must_use]
+pub fn error_line(name: &str, e: &dyn Error) -> String {
+    let mut message = format!("{name}: error: {e}");
+    let mut source = e.source();
+    while let Some(s) = source {
+        message.push_str(&format!(": {s}"));
+        source = s.source();
+    }
+    message
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[derive(Debug, clap::Parser)]
+    struct Cli {
+        #[command(flatten)]
+        ipc: IpcFlags,
+    }
+
+    #[derive(Debug, thiserror::Error)]
+    #[error("outer")]
+    struct Outer(#[source] IpcError);
+
+    #[test]
+    fn the_error_line_names_every_source() {
+        let e = Outer(IpcError::InvalidPrefix {
+            prefix: "a/b".to_owned(),
+        });
+        assert_eq!(
+            error_line("sg-x", &e),
+            format!("sg-x: error: outer: {}", e.0)
+        );
+    }
+
+    #[test]
+    fn the_prefix_flag_parses() {
+        use clap::Parser as _;
+        let cli = Cli::try_parse_from(["x", "--iceoryx2-prefix", "p_"]).expect("parses");
+        assert_eq!(cli.ipc.iceoryx2_prefix.as_deref(), Some("p_"));
+        let cli = Cli::try_parse_from(["x"]).expect("parses");
+        assert_eq!(cli.ipc, IpcFlags::default());
+        let ctx = IpcFlags::default()
+            .context(Some("sg_flag_test_"))
+            .expect("valid prefix");
+        if std::env::var(crate::PREFIX_ENV)
+            .ok()
+            .is_none_or(|v| v.is_empty())
+        {
+            assert_eq!(ctx.prefix(), Some("sg_flag_test_"));
+        }
+    }
+}
