@@ -377,7 +377,10 @@ impl<C: Clock> ExecutorService<C> {
             return None;
         }
         if self.newest_ft.is_none() {
-            let now = self.clock.now_ns();
+            // On the driver's clock in driver mode: a lockstep simulator's clock stands still
+            // while it waits for us, so a loaded machine cannot run the grace out before the
+            // FT sample (published just before the state) is read.
+            let now = self.tick_now(&arm);
             let first = *self.first_state_seen_ns.get_or_insert(now);
             if now.saturating_sub(first) < self.startup_grace_ns {
                 return None;

@@ -232,6 +232,7 @@ fn sigterm_holds_then_stops_and_exits_zero() {
     answers.extend(driver.until_stop(60));
     let (status, rest) = driver.finish();
     assert_summary(status, &rest);
-    // The 9th state may still be served before the signal is seen.
-    assert_servo_hold_stop(&answers, 8..=9);
+    // `kill(1)` returns once the signal is sent, not once the executor has seen it: on a
+    // loaded machine a few more states are served normally first (seen: 10).
+    assert_servo_hold_stop(&answers, 8..=20);
 }
