@@ -83,8 +83,9 @@ impl ConfigError {
     }
 }
 
-/// 1-based line and column (in characters) of byte offset `offset` in `text`.
-fn line_column(text: &str, offset: usize) -> (usize, usize) {
+/// 1-based line and column (in characters) of byte offset `offset` in `text`: where a TOML
+/// parse error points (also used by sg-task's task files).
+pub fn line_column(text: &str, offset: usize) -> (usize, usize) {
     let offset = offset.min(text.len());
     // Back off to a char boundary so slicing never panics.
     let offset = (0..=offset)

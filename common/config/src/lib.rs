@@ -77,7 +77,7 @@ use std::path::Path;
 use serde::{Deserialize, Serialize};
 
 pub use check::{AXIS_TOLERANCE, MIN_SEGMENT_LENGTH_M, POLYGON_CROSS_TOLERANCE_M2};
-pub use error::{ConfigError, IN_MEMORY_PATH};
+pub use error::{ConfigError, IN_MEMORY_PATH, line_column};
 pub use robot::{
     Driver, Executor, ForceGains, Limits, Process, Rates, RobotSetup, RotationGains, TaskPlane,
     Timeouts, TranslationGains,

@@ -17,10 +17,10 @@ use sg_msgs::{
 
 #[test]
 fn action_round_trip_over_ipc() {
-    let iso = Isolated::new();
+    let iso = Isolated::new("msgs");
     {
-        let planner = iso.node::<ipc::Service>();
-        let executor = iso.node::<ipc::Service>();
+        let planner = common::node::<ipc::Service>(&iso);
+        let executor = common::node::<ipc::Service>(&iso);
         let pub_side = qos::open_plan_action(&planner).expect("planner opens");
         let sub_side = qos::open_plan_action(&executor).expect("executor opens");
         let publisher = pub_side.publisher_builder().create().expect("publisher");
@@ -40,8 +40,8 @@ fn action_round_trip_over_ipc() {
 
 #[test]
 fn slow_subscriber_sees_only_the_newest_sample() {
-    let iso = Isolated::new();
-    let node = iso.node::<ipc::Service>();
+    let iso = Isolated::new("msgs");
+    let node = common::node::<ipc::Service>(&iso);
     let service = qos::open_plan_action(&node).expect("open");
     let publisher = service.publisher_builder().create().expect("publisher");
     let subscriber = service.subscriber_builder().create().expect("subscriber");
@@ -68,8 +68,8 @@ fn slow_subscriber_sees_only_the_newest_sample() {
 
 #[test]
 fn late_subscriber_gets_the_newest_sample_from_history() {
-    let iso = Isolated::new();
-    let node = iso.node::<ipc::Service>();
+    let iso = Isolated::new("msgs");
+    let node = common::node::<ipc::Service>(&iso);
     let service = qos::open_plan_action(&node).expect("open");
     let publisher = service.publisher_builder().create().expect("publisher");
     let mut action = hfvc_action();
@@ -115,8 +115,8 @@ fn assert_service<T: Topic>(node: &Node<local::Service>, type_name: &str) {
 
 #[test]
 fn every_topic_has_its_type_name_and_latest_value_qos() {
-    let iso = Isolated::new();
-    let node = iso.node::<local::Service>();
+    let iso = Isolated::new("msgs");
+    let node = common::node::<local::Service>(&iso);
     assert_service::<ArmState>(&node, "sg.ArmState.v1");
     assert_service::<FtSample>(&node, "sg.FtSample.v1");
     assert_service::<ArmCommand>(&node, "sg.ArmCommand.v1");
@@ -150,9 +150,9 @@ fn every_topic_has_its_type_name_and_latest_value_qos() {
 
 #[test]
 fn a_second_writer_is_refused() {
-    let iso = Isolated::new();
-    let driver = iso.node::<ipc::Service>();
-    let sim = iso.node::<ipc::Service>();
+    let iso = Isolated::new("msgs");
+    let driver = common::node::<ipc::Service>(&iso);
+    let sim = common::node::<ipc::Service>(&iso);
     let first = qos::open_arm_state(&driver).expect("open");
     let _publisher = first.publisher_builder().create().expect("first publisher");
     let second = qos::open_arm_state(&sim).expect("open from a second node");
@@ -174,9 +174,9 @@ fn payload_sizes_are_pinned() {
 
 #[test]
 fn isolated_prefix_leaves_nothing_behind() {
-    let iso = Isolated::new();
+    let iso = Isolated::new("msgs");
     {
-        let node = iso.node::<ipc::Service>();
+        let node = common::node::<ipc::Service>(&iso);
         let service = qos::open_executor_status(&node).expect("open");
         let publisher = service.publisher_builder().create().expect("publisher");
         publisher

@@ -1,5 +1,6 @@
 //! [`TaskError`]: everything that can go wrong while reading, parsing or validating a task file.
 
+use sg_config::line_column;
 use std::path::{Path, PathBuf};
 
 /// The path used in errors for text that did not come from a file.
@@ -112,33 +113,5 @@ impl TaskError {
             Self::Io { .. } => None,
             Self::Parse { field, .. } | Self::Invalid { field, .. } => Some(field),
         }
-    }
-}
-
-/// 1-based line and column (in characters) of byte offset `offset` in `text`.
-fn line_column(text: &str, offset: usize) -> (usize, usize) {
-    let offset = offset.min(text.len());
-    let offset = (0..=offset)
-        .rev()
-        .find(|&o| text.is_char_boundary(o))
-        .unwrap_or(0);
-    let before = &text[..offset];
-    let line = before.matches('\n').count() + 1;
-    let line_start = before.rfind('\n').map_or(0, |i| i + 1);
-    let column = text[line_start..offset].chars().count() + 1;
-    (line, column)
-}
-
-#[cfg(test)]
-mod tests {
-    use super::line_column;
-
-    #[test]
-    fn line_column_is_one_based() {
-        let text = "a = 1\nbé = 2\n";
-        assert_eq!(line_column(text, 0), (1, 1));
-        assert_eq!(line_column(text, 6), (2, 1));
-        assert_eq!(line_column(text, 10), (2, 4));
-        assert_eq!(line_column(text, 1000), (3, 1));
     }
 }

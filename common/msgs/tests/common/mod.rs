@@ -3,8 +3,6 @@
 // Each test binary uses a different subset of these helpers.
 #![allow(dead_code)]
 
-use std::sync::atomic::{AtomicU32, Ordering};
-
 use iceoryx2::prelude::*;
 use sg_msgs::{
     ArmCommand, ArmState, CommandKind, DriverStatus, ExecutorState, ExecutorStatus, FtSample,
@@ -100,82 +98,14 @@ pub fn executor_status() -> ExecutorStatus {
     }
 }
 
-/// An iceoryx2 config with its own `global.prefix`, and removal of the files that prefix leaves
-/// in `/dev/shm` and in iceoryx2's root path when dropped (RUNTIME.md §0 item 6).
-pub struct Isolated {
-    pub config: Config,
-    prefix: String,
-    root: std::path::PathBuf,
-}
+/// An isolated iceoryx2 prefix (sg-ipc's, which removes its `/dev/shm` files on drop).
+pub use sg_ipc::testing::IsolatedPrefix as Isolated;
 
-impl Isolated {
-    pub fn new() -> Self {
-        static COUNTER: AtomicU32 = AtomicU32::new(0);
-        let prefix = format!(
-            "sgmsgs_{}_{}_",
-            std::process::id(),
-            COUNTER.fetch_add(1, Ordering::Relaxed)
-        );
-        let mut config = Config::default();
-        config.global.prefix = FileName::new(prefix.as_bytes()).expect("valid prefix");
-        let root = std::path::PathBuf::from(config.global.root_path().to_string());
-        Self {
-            config,
-            prefix,
-            root,
-        }
-    }
-
-    pub fn node<S: Service>(&self) -> Node<S> {
-        NodeBuilder::new()
-            .config(&self.config)
-            .signal_handling_mode(SignalHandlingMode::Disabled)
-            .create::<S>()
-            .expect("node")
-    }
-
-    /// Paths under `/dev/shm` and the root path whose names start with the prefix.
-    pub fn leftovers(&self) -> Vec<std::path::PathBuf> {
-        let mut found = Vec::new();
-        let mut stack = vec![std::path::PathBuf::from("/dev/shm"), self.root.clone()];
-        while let Some(dir) = stack.pop() {
-            let Ok(entries) = std::fs::read_dir(&dir) else {
-                continue;
-            };
-            for entry in entries.flatten() {
-                let path = entry.path();
-                if entry
-                    .file_name()
-                    .to_string_lossy()
-                    .starts_with(&self.prefix)
-                {
-                    found.push(path);
-                } else if dir != std::path::Path::new("/dev/shm")
-                    && entry.file_type().is_ok_and(|t| t.is_dir())
-                {
-                    stack.push(path);
-                }
-            }
-        }
-        found
-    }
-}
-
-impl Isolated {
-    /// Removes every leftover of this prefix (call only after its nodes are dropped).
-    pub fn cleanup(&self) {
-        for path in self.leftovers() {
-            if path.is_dir() {
-                let _ = std::fs::remove_dir_all(&path);
-            } else {
-                let _ = std::fs::remove_file(&path);
-            }
-        }
-    }
-}
-
-impl Drop for Isolated {
-    fn drop(&mut self) {
-        self.cleanup();
-    }
+/// A node of service variant `S` (ipc or local) under `iso`'s prefix, signal handling off.
+pub fn node<S: Service>(iso: &Isolated) -> Node<S> {
+    NodeBuilder::new()
+        .config(iso.context().config())
+        .signal_handling_mode(SignalHandlingMode::Disabled)
+        .create::<S>()
+        .expect("node")
 }
