@@ -1,5 +1,12 @@
 //! Small validation helpers shared by the config sections: each names the dotted field path in
-//! the [`ConfigError`] it returns.
+//! the [`ConfigError`] it returns and echoes numbers compactly ([`sg_geometry::compact`]).
+//!
+//! Public so that files with the same kinds of fields (sg-task's tasks) check them with the
+//! same rules and the same words; their errors come without a file, which the caller adds
+//! ([`ConfigError::in_file`]).
+
+use sg_geometry::bounds::{MAX_COORDINATE_M, MAX_FRICTION_COEFFICIENT};
+use sg_geometry::{compact, compact_list};
 
 use crate::ConfigError;
 
@@ -14,7 +21,7 @@ pub const POLYGON_CROSS_TOLERANCE_M2: f64 = 1e-12;
 pub const MIN_SEGMENT_LENGTH_M: f64 = 1e-6;
 
 /// Checks that `value` is finite.
-pub(crate) fn finite(field: &str, value: f64) -> Result<(), ConfigError> {
+pub fn finite(field: &str, value: f64) -> Result<(), ConfigError> {
     if value.is_finite() {
         Ok(())
     } else {
@@ -27,7 +34,7 @@ pub(crate) fn finite(field: &str, value: f64) -> Result<(), ConfigError> {
 }
 
 /// Checks that every component of `values` is finite, naming the component as `field[i]`.
-pub(crate) fn finite_all(field: &str, values: &[f64]) -> Result<(), ConfigError> {
+pub fn finite_all(field: &str, values: &[f64]) -> Result<(), ConfigError> {
     for (i, &v) in values.iter().enumerate() {
         finite(&format!("{field}[{i}]"), v)?;
     }
@@ -35,7 +42,7 @@ pub(crate) fn finite_all(field: &str, values: &[f64]) -> Result<(), ConfigError>
 }
 
 /// Checks that `value` is finite and strictly positive.
-pub(crate) fn positive(field: &str, value: f64) -> Result<(), ConfigError> {
+pub fn positive(field: &str, value: f64) -> Result<(), ConfigError> {
     finite(field, value)?;
     if value > 0.0 {
         Ok(())
@@ -49,7 +56,7 @@ pub(crate) fn positive(field: &str, value: f64) -> Result<(), ConfigError> {
 }
 
 /// Checks that every component of `values` is finite and strictly positive.
-pub(crate) fn positive_all(field: &str, values: &[f64]) -> Result<(), ConfigError> {
+pub fn positive_all(field: &str, values: &[f64]) -> Result<(), ConfigError> {
     for (i, &v) in values.iter().enumerate() {
         positive(&format!("{field}[{i}]"), v)?;
     }
@@ -57,7 +64,7 @@ pub(crate) fn positive_all(field: &str, values: &[f64]) -> Result<(), ConfigErro
 }
 
 /// Checks that `value` is finite and not negative.
-pub(crate) fn non_negative(field: &str, value: f64) -> Result<(), ConfigError> {
+pub fn non_negative(field: &str, value: f64) -> Result<(), ConfigError> {
     finite(field, value)?;
     if value >= 0.0 {
         Ok(())
@@ -67,7 +74,7 @@ pub(crate) fn non_negative(field: &str, value: f64) -> Result<(), ConfigError> {
 }
 
 /// Checks that `value` is finite and at least `min` (`what` describes `min` in the message).
-pub(crate) fn at_least(field: &str, value: f64, min: f64, what: &str) -> Result<(), ConfigError> {
+pub fn at_least(field: &str, value: f64, min: f64, what: &str) -> Result<(), ConfigError> {
     finite(field, value)?;
     if value >= min {
         Ok(())
@@ -75,13 +82,13 @@ pub(crate) fn at_least(field: &str, value: f64, min: f64, what: &str) -> Result<
         Err(ConfigError::invalid(
             field,
             value,
-            format!("must be at least {what} ({min})"),
+            format!("must be at least {what} ({})", compact(min)),
         ))
     }
 }
 
 /// Checks that `value` is finite and at most `max` (`what` describes `max` in the message).
-pub(crate) fn at_most(field: &str, value: f64, max: f64, what: &str) -> Result<(), ConfigError> {
+pub fn at_most(field: &str, value: f64, max: f64, what: &str) -> Result<(), ConfigError> {
     finite(field, value)?;
     if value <= max {
         Ok(())
@@ -89,13 +96,53 @@ pub(crate) fn at_most(field: &str, value: f64, max: f64, what: &str) -> Result<(
         Err(ConfigError::invalid(
             field,
             value,
-            format!("must not exceed {what} ({max})"),
+            format!("must not exceed {what} ({})", compact(max)),
         ))
     }
 }
 
+/// Checks that `value` is finite and within ±`max` (`what` describes `max` in the message).
+pub fn magnitude_at_most(field: &str, value: f64, max: f64, what: &str) -> Result<(), ConfigError> {
+    finite(field, value)?;
+    if value.abs() <= max {
+        Ok(())
+    } else {
+        Err(ConfigError::invalid(
+            field,
+            value,
+            format!("must lie within ±{} ({what})", compact(max)),
+        ))
+    }
+}
+
+/// Checks a coordinate of a point or pose (m): finite and within
+/// ±[`MAX_COORDINATE_M`], the workspace bound.
+pub fn coordinate(field: &str, value: f64) -> Result<(), ConfigError> {
+    magnitude_at_most(field, value, MAX_COORDINATE_M, "m, the workspace bound")
+}
+
+/// Checks every component of a point with [`coordinate`], naming it as `field[i]`.
+pub fn point(field: &str, values: &[f64]) -> Result<(), ConfigError> {
+    for (i, &v) in values.iter().enumerate() {
+        coordinate(&format!("{field}[{i}]"), v)?;
+    }
+    Ok(())
+}
+
+/// Checks a Coulomb friction coefficient: finite, ≥ 0 and at most
+/// [`MAX_FRICTION_COEFFICIENT`].
+pub fn friction(field: &str, mu: f64) -> Result<(), ConfigError> {
+    non_negative(field, mu)?;
+    at_most(
+        field,
+        mu,
+        MAX_FRICTION_COEFFICIENT,
+        "the largest sane friction coefficient",
+    )
+}
+
 /// Checks that a 3-vector is finite and has unit length within [`AXIS_TOLERANCE`].
-pub(crate) fn unit3(field: &str, v: [f64; 3]) -> Result<(), ConfigError> {
+pub fn unit3(field: &str, v: [f64; 3]) -> Result<(), ConfigError> {
     finite_all(field, &v)?;
     let norm = dot3(v, v).sqrt();
     if (norm - 1.0).abs() <= AXIS_TOLERANCE {
@@ -103,8 +150,11 @@ pub(crate) fn unit3(field: &str, v: [f64; 3]) -> Result<(), ConfigError> {
     } else {
         Err(ConfigError::invalid(
             field,
-            format!("{v:?}"),
-            format!("must be a unit vector within {AXIS_TOLERANCE} (its length is {norm})"),
+            v,
+            format!(
+                "must be a unit vector within {AXIS_TOLERANCE} (its length is {})",
+                compact(norm)
+            ),
         ))
     }
 }
@@ -133,15 +183,16 @@ pub(crate) fn sub2(b: [f64; 2], a: [f64; 2]) -> [f64; 2] {
     [b[0] - a[0], b[1] - a[1]]
 }
 
-/// Checks a planar segment: finite endpoints at least [`MIN_SEGMENT_LENGTH_M`] apart.
-pub(crate) fn segment(
+/// Checks a planar segment: endpoints inside the workspace bound ([`point`]) and at least
+/// [`MIN_SEGMENT_LENGTH_M`] apart.
+pub fn segment(
     start_field: &str,
     start: [f64; 2],
     end_field: &str,
     end: [f64; 2],
 ) -> Result<(), ConfigError> {
-    finite_all(start_field, &start)?;
-    finite_all(end_field, &end)?;
+    point(start_field, &start)?;
+    point(end_field, &end)?;
     let d = sub2(end, start);
     let length = d[0].hypot(d[1]);
     if length >= MIN_SEGMENT_LENGTH_M {
@@ -149,10 +200,12 @@ pub(crate) fn segment(
     } else {
         Err(ConfigError::invalid(
             end_field,
-            format!("{end:?}"),
+            end,
             format!(
-                "segment from {start_field} {start:?} is degenerate (length {length} m, \
-                 at least {MIN_SEGMENT_LENGTH_M} m)"
+                "segment from {start_field} {} is degenerate (length {} m, at least \
+                 {MIN_SEGMENT_LENGTH_M} m)",
+                compact_list(&start),
+                compact(length)
             ),
         ))
     }

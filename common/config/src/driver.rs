@@ -147,7 +147,10 @@ impl UrRtde {
             return Err(ConfigError::invalid(
                 "ur_rtde.command_wait_s",
                 self.command_wait_s,
-                format!("must be less than one servo period ({servo_period_s} s)"),
+                format!(
+                    "must be less than one servo period ({} s)",
+                    sg_geometry::compact(servo_period_s)
+                ),
             ));
         }
         check::positive("ur_rtde.stop_timeout_s", self.stop_timeout_s)
@@ -321,8 +324,11 @@ impl NetFtConfig {
         if (norm - 1.0).abs() > QUATERNION_TOLERANCE {
             return Err(ConfigError::invalid(
                 "ft_sensor.tool_from_sensor.orientation_wxyz",
-                format!("{q:?}"),
-                format!("must be a unit quaternion within {QUATERNION_TOLERANCE} (|q| = {norm})"),
+                q,
+                format!(
+                    "must be a unit quaternion within {QUATERNION_TOLERANCE} (|q| = {})",
+                    sg_geometry::compact(norm)
+                ),
             ));
         }
         check::finite_all(

@@ -12,7 +12,11 @@
 //! Every struct rejects unknown fields (`deny_unknown_fields`), every field's doc states its unit
 //! and default, and `validate()` returns a [`ConfigError::Invalid`] naming the offending field by
 //! its dotted path (`executor.force.translation.stiffness_n_per_m`, `object.vertices_m[2]`) and
-//! its value. Units are SI and radians; field names carry them (`servo_hz`, `timeout_s`,
+//! its value; loading a file adds the file to every error, so a message reads
+//! ``config/worlds/cube-palm.toml: invalid `object.vertices_m[2]` = [0, 0]: …``. Physical
+//! quantities are also held to sane ranges ([`sg_geometry::bounds`]): positions within a 10 m
+//! workspace, friction at most 10, mass at most 1000 kg; and a world file needs an environment
+//! ([`SimWorld::validate_shared_grasp`]). Units are SI and radians; field names carry them (`servo_hz`, `timeout_s`,
 //! `stiffness_n_per_m`) and frames (`origin_in_base_m`, `initial_world_from_object`).
 //!
 //! # Loading
@@ -73,7 +77,7 @@
 //! # Ok::<(), ConfigError>(())
 //! ```
 
-mod check;
+pub mod check;
 mod driver;
 mod error;
 mod robot;
@@ -86,10 +90,10 @@ use serde::{Deserialize, Serialize};
 
 pub use check::{AXIS_TOLERANCE, MIN_SEGMENT_LENGTH_M, POLYGON_CROSS_TOLERANCE_M2};
 pub use driver::{FramePose, NetFtConfig, QUATERNION_TOLERANCE, UrRtde};
-pub use error::{ConfigError, IN_MEMORY_PATH, line_column};
+pub use error::{ConfigError, IN_MEMORY_PATH, display_position, line_column};
 pub use robot::{
-    Driver, Executor, ForceGains, Limits, Process, Rates, RobotSetup, RotationGains, TaskPlane,
-    Timeouts, TranslationGains,
+    Driver, Executor, ForceGains, Limits, OnExecutorFault, Process, Rates, Relief, RobotSetup,
+    RotationGains, TaskPlane, Timeouts, TranslationGains,
 };
 pub use units::seconds_to_ns;
 pub use world::{
@@ -132,11 +136,11 @@ pub(crate) fn parse_str<T: serde::de::DeserializeOwned + Validate>(
     text: &str,
 ) -> Result<T, ConfigError> {
     let value: T = toml::from_str(text).map_err(|e| ConfigError::from_toml(path, text, &e))?;
-    value.validate()?;
+    value.validate().map_err(|e| e.in_file(path))?;
     Ok(value)
 }
 
-/// The `validate` method of both file kinds, for [`parse_str`].
+/// The rules a file of each kind is held to, for [`parse_str`].
 pub(crate) trait Validate {
     fn validate(&self) -> Result<(), ConfigError>;
 }
@@ -149,7 +153,7 @@ impl Validate for RobotSetup {
 
 impl Validate for SimWorld {
     fn validate(&self) -> Result<(), ConfigError> {
-        SimWorld::validate(self)
+        SimWorld::validate_shared_grasp(self)
     }
 }
 
@@ -164,7 +168,7 @@ fn setup_from_text(path: &Path, text: &str) -> Result<RobotSetup, ConfigError> {
     let mut setup: RobotSetup = parse_str(path, text)?;
     let dir = path.parent().unwrap_or_else(|| Path::new(""));
     setup.resolve_paths(dir);
-    setup.check_files_exist()?;
+    setup.check_files_exist().map_err(|e| e.in_file(path))?;
     Ok(setup)
 }
 
@@ -207,11 +211,12 @@ pub fn detect_kind(path: &Path, text: &str) -> Result<ConfigKind, ConfigError> {
         return match kind.as_str() {
             Some("robot_setup") => Ok(ConfigKind::RobotSetup),
             Some("sim_world") => Ok(ConfigKind::SimWorld),
-            _ => Err(ConfigError::invalid(
-                "kind",
-                kind,
-                "must be \"robot_setup\" or \"sim_world\"",
-            )),
+            _ => {
+                Err(
+                    ConfigError::invalid("kind", kind, "must be \"robot_setup\" or \"sim_world\"")
+                        .in_file(path),
+                )
+            }
         };
     }
     let in_worlds = path

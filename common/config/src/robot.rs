@@ -80,11 +80,12 @@ impl TaskPlane {
         if d.abs() > check::AXIS_TOLERANCE {
             return Err(ConfigError::invalid(
                 "task_plane.y_axis_in_base",
-                format!("{:?}", self.y_axis_in_base),
+                self.y_axis_in_base,
                 format!(
                     "must be orthogonal to task_plane.x_axis_in_base within {} \
-                     (their dot product is {d})",
-                    check::AXIS_TOLERANCE
+                     (their dot product is {})",
+                    check::AXIS_TOLERANCE,
+                    sg_geometry::compact(d)
                 ),
             ));
         }
@@ -164,10 +165,26 @@ impl Rates {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Executor {
-    /// While holding (no valid action), the force set-points of the last action ramp linearly
-    /// to zero over this time (s, default: 0.2, ≥ 0; 0 drops them at once).
+    /// How long the executor holds the shared grasp once no valid action is left (the newest
+    /// one's horizon passed: planner slow, stalled or restarting): zero velocity on the
+    /// velocity-controlled axes, the last action's force set-points kept on the force axes (s,
+    /// default: 5, ≥ 0). Only after it the forces ramp down ([`Self::hold_force_ramp_s`]) and
+    /// the executor latches `HoldTimeout`.
+    ///
+    /// Why 5 s: a planner that dies is restarted by `sg launch` after 0.2 s, doubling to 3.2 s
+    /// for the fifth failure in a minute, and needs ~0.3 s to load its task and plan; a cube
+    /// balanced on its corner under the palm falls as soon as the palm's force goes, so the
+    /// grace must outlast that (and a stall of a few seconds), while the held forces are the
+    /// planned ones and every tick still checks the wrench limits.
+    #[serde(default = "defaults::hold_grace_s")]
+    pub hold_grace_s: f64,
+    /// After [`Self::hold_grace_s`], the held force set-points ramp linearly to zero over this
+    /// time (s, default: 0.5, ≥ 0; 0 drops them at once); then `HoldTimeout` latches.
     #[serde(default = "defaults::hold_force_ramp_s")]
     pub hold_force_ramp_s: f64,
+    /// How a wrench-limit fault relieves the force (default: see [`Relief`]).
+    #[serde(default)]
+    pub relief: Relief,
     /// Gains of force-controlled axes (default: see [`ForceGains`]).
     #[serde(default)]
     pub force: ForceGains,
@@ -176,7 +193,9 @@ pub struct Executor {
 impl Default for Executor {
     fn default() -> Self {
         Self {
+            hold_grace_s: defaults::hold_grace_s(),
             hold_force_ramp_s: defaults::hold_force_ramp_s(),
+            relief: Relief::default(),
             force: ForceGains::default(),
         }
     }
@@ -184,11 +203,83 @@ impl Default for Executor {
 
 impl Executor {
     fn validate(&self) -> Result<(), ConfigError> {
+        check::non_negative("executor.hold_grace_s", self.hold_grace_s)?;
+        check::at_most(
+            "executor.hold_grace_s",
+            self.hold_grace_s,
+            MAX_HOLD_S,
+            "one hour",
+        )?;
         check::non_negative("executor.hold_force_ramp_s", self.hold_force_ramp_s)?;
+        check::at_most(
+            "executor.hold_force_ramp_s",
+            self.hold_force_ramp_s,
+            MAX_HOLD_S,
+            "one hour",
+        )?;
+        self.relief.validate()?;
         self.force
             .translation
             .validate("executor.force.translation")?;
         self.force.rotation.validate("executor.force.rotation")
+    }
+}
+
+/// Longest accepted hold grace or ramp (s): a hold is a pause, not a way of running.
+const MAX_HOLD_S: f64 = 3600.0;
+
+/// The reaction to a wrench-limit fault (ARCHITECTURE §4: "a wrench over the limit is relieved
+/// before the position is held — never frozen while pressing").
+///
+/// While any measured wrench component exceeds `release_fraction` of its limit, the hand
+/// moves away from the force it applies — every planar axis compliant toward zero wrench,
+/// `v = −f / D` with the translation and rotation damping of [`ForceGains`], capped at the
+/// speeds below — integrated from the measured pose; once every component is below that
+/// fraction it holds position (the fault stays latched). Without a fresh, valid FT sample it
+/// holds position.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Relief {
+    /// Fastest relief translation (m/s, default: 0.05, > 0): a few ticks give the fingertip's
+    /// millimetres of compliance back without a jolt.
+    #[serde(default = "defaults::relief_speed_m_per_s")]
+    pub max_speed_m_per_s: f64,
+    /// Fastest relief rotation (rad/s, default: 0.5, > 0).
+    #[serde(default = "defaults::relief_angular_speed_rad_per_s")]
+    pub max_angular_speed_rad_per_s: f64,
+    /// Relief ends when every measured wrench component is below this fraction of its limit
+    /// (dimensionless, default: 0.5, in (0, 1)): "well below", so sensor noise does not toggle
+    /// it.
+    #[serde(default = "defaults::relief_release_fraction")]
+    pub release_fraction: f64,
+}
+
+impl Default for Relief {
+    fn default() -> Self {
+        Self {
+            max_speed_m_per_s: defaults::relief_speed_m_per_s(),
+            max_angular_speed_rad_per_s: defaults::relief_angular_speed_rad_per_s(),
+            release_fraction: defaults::relief_release_fraction(),
+        }
+    }
+}
+
+impl Relief {
+    fn validate(&self) -> Result<(), ConfigError> {
+        check::positive("executor.relief.max_speed_m_per_s", self.max_speed_m_per_s)?;
+        check::positive(
+            "executor.relief.max_angular_speed_rad_per_s",
+            self.max_angular_speed_rad_per_s,
+        )?;
+        check::positive("executor.relief.release_fraction", self.release_fraction)?;
+        if self.release_fraction >= 1.0 {
+            return Err(ConfigError::invalid(
+                "executor.relief.release_fraction",
+                self.release_fraction,
+                "must be less than 1 (relief ends below this fraction of the limit)",
+            ));
+        }
+        Ok(())
     }
 }
 
@@ -391,7 +482,10 @@ impl Limits {
                 return Err(ConfigError::invalid(
                     format!("limits.workspace_min_in_base_m[{i}]"),
                     lo,
-                    format!("must be less than limits.workspace_max_in_base_m[{i}] ({hi})"),
+                    format!(
+                        "must be less than limits.workspace_max_in_base_m[{i}] ({})",
+                        sg_geometry::compact(hi)
+                    ),
                 ));
             }
         }
@@ -416,6 +510,15 @@ pub struct Timeouts {
     /// own timeout (s, default: 0.02, at least one servo period).
     #[serde(default = "defaults::driver_command_timeout_s")]
     pub driver_command_timeout_s: f64,
+    /// Transient input gaps (default: absent = strict). Absent, an `ArmState` or `FtSample`
+    /// older than [`Self::max_state_age_s`] latches a stale-input fault at once (the robot
+    /// setup's behaviour). Set, the executor instead holds position while the newest input is
+    /// stale and resumes by itself once inputs are fresh again, as long as the gap (since the
+    /// last fresh input) is shorter than this; a longer gap latches the fault (s, at least
+    /// `max_state_age_s`, at most 10). Meant for the simulator on a loaded development machine,
+    /// whose scheduler stalls a process for ~100 ms now and then.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub input_gap_hold_s: Option<f64>,
 }
 
 impl Default for Timeouts {
@@ -424,6 +527,7 @@ impl Default for Timeouts {
             max_state_age_s: None,
             action_valid_for_s: defaults::action_valid_for_s(),
             driver_command_timeout_s: defaults::driver_command_timeout_s(),
+            input_gap_hold_s: None,
         }
     }
 }
@@ -445,9 +549,28 @@ impl Timeouts {
             self.driver_command_timeout_s,
             servo_period_s,
             what,
-        )
+        )?;
+        if let Some(gap) = self.input_gap_hold_s {
+            let age = self.max_state_age_s.unwrap_or(3.0 * servo_period_s);
+            check::at_least(
+                "timeouts.input_gap_hold_s",
+                gap,
+                age,
+                "the state-age limit timeouts.max_state_age_s",
+            )?;
+            check::at_most(
+                "timeouts.input_gap_hold_s",
+                gap,
+                MAX_INPUT_GAP_HOLD_S,
+                "10 s",
+            )?;
+        }
+        Ok(())
     }
 }
+
+/// Longest accepted `timeouts.input_gap_hold_s` (s): beyond it an input gap is a lost link.
+const MAX_INPUT_GAP_HOLD_S: f64 = 10.0;
 
 /// Which driver serves `sg/arm/*`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -478,6 +601,22 @@ pub struct Process {
     /// `[A-Za-z0-9_.-]` (default: absent = iceoryx2's default prefix).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub iceoryx2_prefix: Option<String>,
+    /// What `sg launch` does when the executor latches a fault (default: `"end_run"`).
+    #[serde(default)]
+    pub on_executor_fault: OnExecutorFault,
+}
+
+/// What `sg launch` does when the executor latches a fault.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum OnExecutorFault {
+    /// End the run at once, as a failure: the executor has already made the arm safe (relief,
+    /// hold), nobody is there to re-arm it, and the task cannot go on.
+    #[default]
+    EndRun,
+    /// Keep the set running and wait for an operator's `sg executor arm` (until the stage's
+    /// timeout).
+    WaitForRearm,
 }
 
 impl Process {
@@ -662,11 +801,11 @@ impl RobotSetup {
                 "time_step_s",
                 world.time_step_s,
                 format!(
-                    "the world {} must step at the setup's servo period 1/rates.servo_hz \
-                     ({period} s)",
-                    path.display()
+                    "must equal the setup's servo period 1/rates.servo_hz ({} s)",
+                    sg_geometry::compact(period)
                 ),
-            ));
+            )
+            .in_file(path));
         }
         Ok(Some(world))
     }
@@ -683,8 +822,20 @@ mod defaults {
     pub(super) fn status_hz() -> f64 {
         20.0
     }
+    pub(super) fn hold_grace_s() -> f64 {
+        5.0
+    }
     pub(super) fn hold_force_ramp_s() -> f64 {
-        0.2
+        0.5
+    }
+    pub(super) fn relief_speed_m_per_s() -> f64 {
+        0.05
+    }
+    pub(super) fn relief_angular_speed_rad_per_s() -> f64 {
+        0.5
+    }
+    pub(super) fn relief_release_fraction() -> f64 {
+        0.5
     }
     /// The lever arm the rotation defaults are scaled for (m).
     #[cfg(test)]

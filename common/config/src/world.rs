@@ -6,6 +6,8 @@
 
 use serde::{Deserialize, Serialize};
 
+use sg_geometry::bounds::{MAX_GRAVITY_M_PER_S2, MAX_HAND_SIZE_M, MAX_MASS_KG};
+
 use crate::check;
 use crate::{ConfigError, ConfigKind};
 
@@ -27,13 +29,14 @@ pub struct SimWorld {
     /// Pacing, `"realtime"` or `"lockstep"` (default: `"realtime"`).
     #[serde(default)]
     pub mode: SimMode,
-    /// Gravitational acceleration along world −y (m/s², default: 9.81, ≥ 0). Only acts on an
-    /// object with `object.mass_kg`.
+    /// Gravitational acceleration along world −y (m/s², default: 9.81, ≥ 0, at most 100). Only
+    /// acts on an object with `object.mass_kg`.
     #[serde(default = "defaults::gravity_m_per_s2")]
     pub gravity_m_per_s2: f64,
     /// The manipulated object (required).
     pub object: Object,
-    /// Fixed environment segments, `[[environment]]` tables (default: none).
+    /// Fixed environment segments, `[[environment]]` tables (at least one: a shared grasp is
+    /// formed with the environment, and without one the object falls forever).
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub environment: Vec<EnvironmentSegment>,
     /// Friction coefficients per contact pair (required).
@@ -60,9 +63,9 @@ pub enum SimMode {
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Pose2 {
-    /// x of the frame's origin (m).
+    /// x of the frame's origin (m, within ±10, the workspace bound).
     pub x_m: f64,
-    /// y of the frame's origin (m).
+    /// y of the frame's origin (m, within ±10).
     pub y_m: f64,
     /// Rotation of the frame, counter-clockwise (rad).
     pub theta_rad: f64,
@@ -70,8 +73,8 @@ pub struct Pose2 {
 
 impl Pose2 {
     fn validate(&self, prefix: &str) -> Result<(), ConfigError> {
-        check::finite(&format!("{prefix}.x_m"), self.x_m)?;
-        check::finite(&format!("{prefix}.y_m"), self.y_m)?;
+        check::coordinate(&format!("{prefix}.x_m"), self.x_m)?;
+        check::coordinate(&format!("{prefix}.y_m"), self.y_m)?;
         check::finite(&format!("{prefix}.theta_rad"), self.theta_rad)
     }
 }
@@ -81,9 +84,9 @@ impl Pose2 {
 #[serde(deny_unknown_fields)]
 pub struct Object {
     /// Polygon vertices `[x, y]` in the object frame, counter-clockwise, convex, at least 3, no
-    /// repeated or collinear vertices (m, required).
+    /// repeated or collinear vertices, each coordinate within ±10 (m, required).
     pub vertices_m: Vec<[f64; 2]>,
-    /// Mass; absent means weightless, gravity ignored (kg, default: absent, > 0).
+    /// Mass; absent means weightless, gravity ignored (kg, default: absent, > 0, at most 1000).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub mass_kg: Option<f64>,
     /// Center of mass in the object frame, inside the polygon (m, default: absent = the
@@ -107,9 +110,10 @@ impl Object {
         validate_convex_ccw("object.vertices_m", &self.vertices_m)?;
         if let Some(m) = self.mass_kg {
             check::positive("object.mass_kg", m)?;
+            check::at_most("object.mass_kg", m, MAX_MASS_KG, "the largest sane mass")?;
         }
         if let Some(c) = self.center_of_mass_m {
-            check::finite_all("object.center_of_mass_m", &c)?;
+            check::point("object.center_of_mass_m", &c)?;
             let n = self.vertices_m.len();
             for i in 0..n {
                 let (a, b) = (self.vertices_m[i], self.vertices_m[(i + 1) % n]);
@@ -118,7 +122,7 @@ impl Object {
                 {
                     return Err(ConfigError::invalid(
                         "object.center_of_mass_m",
-                        format!("{c:?}"),
+                        c,
                         format!("must lie inside the polygon (it is outside edge {i})"),
                     ));
                 }
@@ -136,12 +140,12 @@ fn validate_convex_ccw(field: &str, vertices: &[[f64; 2]]) -> Result<(), ConfigE
     if n < 3 {
         return Err(ConfigError::invalid(
             field,
-            format!("{vertices:?}"),
+            vertices,
             format!("a polygon needs at least 3 vertices, got {n}"),
         ));
     }
     for (i, v) in vertices.iter().enumerate() {
-        check::finite_all(&format!("{field}[{i}]"), v)?;
+        check::point(&format!("{field}[{i}]"), v)?;
     }
     let twice_area: f64 = (0..n)
         .map(|i| check::cross2(vertices[i], vertices[(i + 1) % n]))
@@ -149,7 +153,7 @@ fn validate_convex_ccw(field: &str, vertices: &[[f64; 2]]) -> Result<(), ConfigE
     if twice_area < -check::POLYGON_CROSS_TOLERANCE_M2 {
         return Err(ConfigError::invalid(
             field,
-            format!("{vertices:?}"),
+            vertices,
             "vertices are clockwise; list them counter-clockwise",
         ));
     }
@@ -162,14 +166,14 @@ fn validate_convex_ccw(field: &str, vertices: &[[f64; 2]]) -> Result<(), ConfigE
         if cross.abs() <= check::POLYGON_CROSS_TOLERANCE_M2 {
             return Err(ConfigError::invalid(
                 format!("{field}[{k}]"),
-                format!("{b:?}"),
+                b,
                 "repeated or collinear vertex (the turn there is zero)",
             ));
         }
         if cross < 0.0 {
             return Err(ConfigError::invalid(
                 format!("{field}[{k}]"),
-                format!("{b:?}"),
+                b,
                 "polygon is not convex: it turns clockwise at this vertex",
             ));
         }
@@ -179,7 +183,7 @@ fn validate_convex_ccw(field: &str, vertices: &[[f64; 2]]) -> Result<(), ConfigE
     if (turning_rad - std::f64::consts::TAU).abs() > 1e-6 {
         return Err(ConfigError::invalid(
             field,
-            format!("{vertices:?}"),
+            vertices,
             format!(
                 "polygon is self-intersecting (it winds {:.3} times)",
                 turning_rad / std::f64::consts::TAU
@@ -213,12 +217,13 @@ pub struct EnvironmentSegment {
     /// Name for logs and ground truth, e.g. `"table"` (default: absent).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub name: Option<String>,
-    /// First endpoint in the world frame (m, required).
+    /// First endpoint in the world frame (m, required, each coordinate within ±10).
     pub start_in_world_m: [f64; 2],
-    /// Second endpoint in the world frame, at least 1e-6 m from the first (m, required).
+    /// Second endpoint in the world frame, at least 1e-6 m from the first (m, required, each
+    /// coordinate within ±10).
     pub end_in_world_m: [f64; 2],
     /// Object–segment friction coefficient overriding `friction.mu_object_environment`
-    /// (dimensionless, default: absent, ≥ 0).
+    /// (dimensionless, default: absent, 0 to 10).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub mu: Option<f64>,
 }
@@ -227,9 +232,10 @@ pub struct EnvironmentSegment {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Friction {
-    /// Object–environment μ, for segments without their own `mu` (dimensionless, required, ≥ 0).
+    /// Object–environment μ, for segments without their own `mu` (dimensionless, required,
+    /// 0 to 10).
     pub mu_object_environment: f64,
-    /// Object–hand μ (dimensionless, required, ≥ 0).
+    /// Object–hand μ (dimensionless, required, 0 to 10).
     pub mu_object_hand: f64,
 }
 
@@ -265,18 +271,57 @@ pub struct Hand {
 pub enum HandShape {
     /// A point finger, or a disk finger of radius `radius_m`, centered at the hand origin.
     PointFinger {
-        /// Finger radius (m, default: 0 = a point, ≥ 0).
+        /// Finger radius (m, default: 0 = a point, 0 to 1).
         #[serde(default)]
         radius_m: f64,
     },
     /// A flat palm segment; the object is to the left of `start → end` (a palm from `[0.03, 0]`
     /// to `[-0.03, 0]` presses down on what is below it).
     Palm {
-        /// First endpoint in the hand frame (m, required).
+        /// First endpoint in the hand frame (m, required, each coordinate within ±10).
         start_in_hand_m: [f64; 2],
-        /// Second endpoint in the hand frame, at least 1e-6 m from the first (m, required).
+        /// Second endpoint in the hand frame, 1e-6 m to 1 m from the first (m, required).
         end_in_hand_m: [f64; 2],
     },
+}
+
+impl HandShape {
+    /// The shape's rules, with the dotted paths of a `[hand.shape]` table: a radius of 0 to
+    /// [`MAX_HAND_SIZE_M`], a palm not degenerate and at most that long.
+    fn validate(&self) -> Result<(), ConfigError> {
+        let what = "the largest sane hand size";
+        match *self {
+            Self::PointFinger { radius_m } => {
+                check::non_negative("hand.shape.radius_m", radius_m)?;
+                check::at_most("hand.shape.radius_m", radius_m, MAX_HAND_SIZE_M, what)
+            }
+            Self::Palm {
+                start_in_hand_m,
+                end_in_hand_m,
+            } => {
+                check::segment(
+                    "hand.shape.start_in_hand_m",
+                    start_in_hand_m,
+                    "hand.shape.end_in_hand_m",
+                    end_in_hand_m,
+                )?;
+                let d = check::sub2(end_in_hand_m, start_in_hand_m);
+                let length = d[0].hypot(d[1]);
+                if length <= MAX_HAND_SIZE_M {
+                    Ok(())
+                } else {
+                    Err(ConfigError::invalid(
+                        "hand.shape.end_in_hand_m",
+                        end_in_hand_m,
+                        format!(
+                            "the palm is {} m long, more than {what} ({MAX_HAND_SIZE_M})",
+                            sg_geometry::compact(length)
+                        ),
+                    ))
+                }
+            }
+        }
+    }
 }
 
 /// Simulated FT sensor imperfections, applied to the reported wrench in the tool frame.
@@ -320,15 +365,19 @@ impl SimWorld {
     /// # Errors
     ///
     /// [`ConfigError::Parse`] (path `<string>`) for bad TOML or schema mismatches,
-    /// [`ConfigError::Invalid`] for values that break a rule of [`SimWorld::validate`].
+    /// [`ConfigError::Invalid`] (path `<string>`) for values that break a rule of
+    /// [`SimWorld::validate_shared_grasp`].
     pub fn from_toml_str(text: &str) -> Result<Self, ConfigError> {
         crate::parse_str(std::path::Path::new(crate::IN_MEMORY_PATH), text)
     }
 
-    /// Checks every rule: all numbers finite; `time_step_s`, mass and stiffnesses positive;
-    /// gravity, μ, finger radius and noise ≥ 0; the object a convex counter-clockwise polygon
-    /// with its center of mass inside; segments and palm not degenerate; `kind`, if present,
-    /// is `"sim_world"`.
+    /// Checks every rule of a world the simulator can step: all numbers finite; `time_step_s`,
+    /// mass and stiffnesses positive; gravity, μ, finger radius and noise ≥ 0; the object a
+    /// convex counter-clockwise polygon with its center of mass inside; segments and palm not
+    /// degenerate; `kind`, if present, is `"sim_world"`; and the sane physical ranges of
+    /// [`sg_geometry::bounds`]: every coordinate of a vertex, segment end, palm end and pose
+    /// within ±10 m, finger radius and palm length at most 1 m, μ at most 10, mass at most
+    /// 1000 kg, gravity at most 100 m/s².
     ///
     /// # Errors
     ///
@@ -345,6 +394,12 @@ impl SimWorld {
         }
         check::positive("time_step_s", self.time_step_s)?;
         check::non_negative("gravity_m_per_s2", self.gravity_m_per_s2)?;
+        check::at_most(
+            "gravity_m_per_s2",
+            self.gravity_m_per_s2,
+            MAX_GRAVITY_M_PER_S2,
+            "the largest sane gravity",
+        )?;
         self.object.validate()?;
         for (i, seg) in self.environment.iter().enumerate() {
             let p = format!("environment[{i}]");
@@ -355,14 +410,14 @@ impl SimWorld {
                 seg.end_in_world_m,
             )?;
             if let Some(mu) = seg.mu {
-                check::non_negative(&format!("{p}.mu"), mu)?;
+                check::friction(&format!("{p}.mu"), mu)?;
             }
         }
-        check::non_negative(
+        check::friction(
             "friction.mu_object_environment",
             self.friction.mu_object_environment,
         )?;
-        check::non_negative("friction.mu_object_hand", self.friction.mu_object_hand)?;
+        check::friction("friction.mu_object_hand", self.friction.mu_object_hand)?;
         let hand = &self.hand;
         hand.initial_world_from_hand
             .validate("hand.initial_world_from_hand")?;
@@ -373,20 +428,7 @@ impl SimWorld {
             "hand.max_angular_speed_rad_per_s",
             hand.max_angular_speed_rad_per_s,
         )?;
-        match hand.shape {
-            HandShape::PointFinger { radius_m } => {
-                check::non_negative("hand.shape.radius_m", radius_m)?;
-            }
-            HandShape::Palm {
-                start_in_hand_m,
-                end_in_hand_m,
-            } => check::segment(
-                "hand.shape.start_in_hand_m",
-                start_in_hand_m,
-                "hand.shape.end_in_hand_m",
-                end_in_hand_m,
-            )?,
-        }
+        hand.shape.validate()?;
         let ft = &self.ft_sensor;
         check::non_negative("ft_sensor.force_noise_std_n", ft.force_noise_std_n)?;
         check::non_negative("ft_sensor.torque_noise_std_n_m", ft.torque_noise_std_n_m)?;
@@ -395,6 +437,28 @@ impl SimWorld {
             "ft_sensor.torque_bias_in_tool_n_m",
             &ft.torque_bias_in_tool_n_m,
         )
+    }
+
+    /// [`SimWorld::validate`] and the rule of a shared-grasp world: at least one environment
+    /// segment. Every world *file* is held to it (a file without `[[environment]]` is a
+    /// mistake: the object has nothing to rest on and falls for as long as the run lasts), and
+    /// so is every task's geometry; a world built in code may leave the environment out, as a
+    /// free-fall test of the simulator does.
+    ///
+    /// # Errors
+    ///
+    /// Those of [`SimWorld::validate`], or [`ConfigError::Invalid`] naming `environment`.
+    pub fn validate_shared_grasp(&self) -> Result<(), ConfigError> {
+        self.validate()?;
+        if self.environment.is_empty() {
+            return Err(ConfigError::invalid(
+                "environment",
+                "[]",
+                "a shared grasp needs at least one [[environment]] segment (without one the \
+                 object has nothing to rest on)",
+            ));
+        }
+        Ok(())
     }
 
     /// The object–environment friction coefficient of environment segment `index`: its own

@@ -90,8 +90,17 @@ fn world_time_step_must_match_the_servo_period() {
     write(&dir.join("s.toml"), &sim_setup("worlds/w.toml"));
     let setup = load_robot_setup(dir.join("s.toml")).expect("the setup itself is fine");
     let err = setup.load_world().expect_err("0.001 s at 500 Hz");
+    assert_eq!(err.path(), Some(dir.join("worlds/w.toml").as_path()));
+    assert_eq!(
+        err.to_string(),
+        format!(
+            "{}: invalid `time_step_s` = 0.001: must equal the setup's servo period \
+             1/rates.servo_hz (0.002 s)",
+            dir.join("worlds/w.toml").display()
+        )
+    );
     let reason = assert_invalid(Err::<(), _>(err), "time_step_s");
-    assert!(reason.contains("w.toml"), "{reason}");
+    assert!(reason.contains("servo period"), "{reason}");
 }
 
 #[test]

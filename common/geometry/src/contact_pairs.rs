@@ -426,13 +426,81 @@ impl ContactBodies<'_> {
         }
     }
 
-    /// The pairs inside `window`, in discovery order ([`ContactBodies::features`]).
+    /// The pairs inside `window`, in discovery order ([`ContactBodies::features`]), without
+    /// the phantom pairs of a pointed feature (a segment or palm end, the finger) that is not
+    /// inside the object ([`PointedFeature`]).
     pub fn detect(&self, window: &GapWindow) -> Vec<ContactGeometry> {
-        self.features()
+        let all: Vec<ContactGeometry> = self
+            .features()
             .into_iter()
             .filter_map(|f| self.evaluate(f))
+            .collect();
+        // The largest gap of each pointed feature over every edge of the polygon.
+        let mut largest: Vec<(PointedFeature, f64)> = Vec::new();
+        for c in &all {
+            if let Some(key) = PointedFeature::of(&c.feature) {
+                match largest.iter_mut().find(|(k, _)| *k == key) {
+                    Some((_, gap)) => *gap = gap.max(c.gap_m),
+                    None => largest.push((key, c.gap_m)),
+                }
+            }
+        }
+        all.into_iter()
             .filter(|c| window.accepts(c))
+            .filter(|c| {
+                let Some(key) = PointedFeature::of(&c.feature) else {
+                    return true;
+                };
+                let max_gap = largest
+                    .iter()
+                    .find(|(k, _)| *k == key)
+                    .map_or(c.gap_m, |(_, g)| *g);
+                if max_gap > 0.0 {
+                    // Outside some edge's half-plane: it does not penetrate the object.
+                    c.gap_m >= 0.0
+                } else {
+                    // Inside: only its nearest edge pushes it out.
+                    c.gap_m >= max_gap - NEAREST_EDGE_TOLERANCE_M
+                }
+            })
             .collect()
+    }
+}
+
+/// Two edges whose gaps to an inside point differ by less than this are equally near (m): the
+/// point sits on the bisector of a corner.
+pub const NEAREST_EDGE_TOLERANCE_M: f64 = 1e-9;
+
+/// The pointed feature of another body in an edge pair: a segment endpoint, the finger, a palm
+/// endpoint. Its pairs with the object's edges are contacts only where it can touch the
+/// object:
+///
+/// * outside one edge's half-plane (a positive gap to that edge's line) it is separated from
+///   the (convex) object, so a negative gap to another edge is no penetration: it lies beyond a
+///   corner. A palm end resting on a square's side a few millimetres from a corner projects
+///   onto the adjacent perpendicular edge exactly at its end, with a "gap" of minus those
+///   millimetres: taken as a contact, that phantom penetration made the step QP push the cube
+///   by ~35 mm and turn it by exactly μ = 1.2 rad in one tick (the friction-cone edges
+///   `n ± μ t` of the phantom row), the simulator's teleport of issue 12;
+/// * inside every edge's half-plane it penetrates, and only its nearest edge (the largest gap)
+///   is the way out.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum PointedFeature {
+    SegmentEnd { segment: usize, endpoint: usize },
+    Finger,
+    PalmEnd { endpoint: usize },
+}
+
+impl PointedFeature {
+    fn of(feature: &ContactFeature) -> Option<Self> {
+        match *feature {
+            ContactFeature::SegmentEndOnEdge {
+                segment, endpoint, ..
+            } => Some(Self::SegmentEnd { segment, endpoint }),
+            ContactFeature::FingerOnEdge { .. } => Some(Self::Finger),
+            ContactFeature::PalmEndOnEdge { endpoint, .. } => Some(Self::PalmEnd { endpoint }),
+            ContactFeature::VertexOnSegment { .. } | ContactFeature::VertexOnPalm { .. } => None,
+        }
     }
 }
 
@@ -722,5 +790,89 @@ mod tests {
             ..broken
         };
         assert!(empty.features().is_empty());
+    }
+
+    #[test]
+    fn a_palm_end_on_a_side_near_a_corner_touches_that_side_only() {
+        // The cube of the simulator's teleport: a 43.5 mm square turned a quarter (vertex 1 at
+        // the top right, edge 0 its right side, edge 1 its top), a flat palm whose start end
+        // rests on the right side 3 mm below the corner. Against the top edge's line the end is
+        // "3 mm inside" and projects exactly on its start (the edges are perpendicular): a
+        // phantom pair.
+        let half = 0.02175;
+        let object = Pose2::new(std::f64::consts::FRAC_PI_2, Vector2::new(0.0, half));
+        let vertices = square(half, &object);
+        // Vertex 1 (object (+h, -h)) is at the world's (h, 2h) after the quarter turn.
+        let corner = vertices[1];
+        let end_on_side = corner + Vector2::new(0.0, -0.003);
+        let palm = Hand::palm(
+            &Pose2::new(0.0, end_on_side - Vector2::new(0.03, 0.0)),
+            &Vector2::new(0.03, 0.0),
+            &Vector2::new(-0.03, 0.0),
+            1.2,
+        );
+        let bodies = ContactBodies {
+            object_vertices_in_world_m: &vertices,
+            environment: &[],
+            hand: Some(palm),
+        };
+        let ends: Vec<ContactGeometry> = bodies
+            .detect(&WINDOW)
+            .into_iter()
+            .filter(|c| matches!(c.feature, ContactFeature::PalmEndOnEdge { endpoint: 0, .. }))
+            .collect();
+        assert_eq!(ends.len(), 1, "{ends:?}");
+        assert_eq!(
+            ends[0].feature,
+            ContactFeature::PalmEndOnEdge {
+                endpoint: 0,
+                edge: 0
+            }
+        );
+        assert!(ends[0].gap_m.abs() < 1e-12, "{:?}", ends[0]);
+        // The phantom is still there to evaluate (its gap is what it is), just not a contact.
+        let phantom = bodies
+            .evaluate(ContactFeature::PalmEndOnEdge {
+                endpoint: 0,
+                edge: 1,
+            })
+            .expect("geometry");
+        assert!((phantom.gap_m + 0.003).abs() < 1e-12, "{phantom:?}");
+        assert!(phantom.projection.abs() < 1e-9, "{phantom:?}");
+        assert!(WINDOW.accepts(&phantom), "the window alone would take it");
+    }
+
+    #[test]
+    fn a_point_inside_the_object_pairs_with_its_nearest_edge_only() {
+        let object = Pose2::new(0.0, Vector2::new(0.0, H));
+        let vertices = square(H, &object);
+        // A table end 2 mm inside the right side and 4 mm inside the bottom.
+        let step = Segment {
+            start_in_world_m: Vector2::new(-0.5, 0.004),
+            end_in_world_m: Vector2::new(H - 0.002, 0.004),
+            endpoint_active: [false, true],
+            mu: 0.5,
+        };
+        let environment = [step];
+        let bodies = ContactBodies {
+            object_vertices_in_world_m: &vertices,
+            environment: &environment,
+            hand: None,
+        };
+        let ends: Vec<ContactGeometry> = bodies
+            .detect(&WINDOW)
+            .into_iter()
+            .filter(|c| matches!(c.feature, ContactFeature::SegmentEndOnEdge { .. }))
+            .collect();
+        assert_eq!(ends.len(), 1, "{ends:?}");
+        assert_eq!(
+            ends[0].feature,
+            ContactFeature::SegmentEndOnEdge {
+                segment: 0,
+                endpoint: 1,
+                edge: 1
+            }
+        );
+        assert!((ends[0].gap_m + 0.002).abs() < 1e-12);
     }
 }

@@ -1,7 +1,8 @@
 //! Planar rigid-body geometry for shared grasping: SE(2) poses, their twist adjoints, the
 //! planar contact screw, the task plane that embeds the planar task in a 6-DoF arm's base
 //! frame ([`TaskPlane`]), and the candidate contacts between a polygon object, environment
-//! segments and a finger or palm ([`contact_pairs`]).
+//! segments and a finger or palm ([`contact_pairs`]). Shared by every input check: the sane
+//! physical ranges ([`bounds`], [`scaling`]) and how errors echo numbers ([`number`]).
 //!
 //! Conventions (the paper's, `ALGORITHMS.md` §0.3 and §1.1):
 //! * a planar twist is `[v_x, v_y, ω]` and a planar wrench is `[f_x, f_y, τ]`;
@@ -22,13 +23,20 @@
 //! assert!((row_in_hand[2] - 0.02175).abs() < 1e-12);
 //! ```
 
+pub mod bounds;
 pub mod contact_pairs;
+pub mod number;
 mod plane;
 mod pose;
+pub mod scaling;
 mod screw;
 
 pub use nalgebra::{Isometry3, UnitQuaternion};
 pub use nalgebra::{Matrix3, RowVector3, Vector2, Vector3};
+pub use number::{compact, compact_list, compact_quoted_numbers};
 pub use plane::{PlaneError, TaskPlane, ToolPose};
 pub use pose::Pose2;
+pub use scaling::{
+    MAX_CHARACTERISTIC_LENGTH_M, MIN_CHARACTERISTIC_LENGTH_M, is_sane_characteristic_length,
+};
 pub use screw::{contact_screw, cross2, left_of, right_of, rotate};

@@ -41,7 +41,7 @@ pub enum FeasibilityError {
 /// definition: a competitor that needs the object or hand to move faster than 1 km/s under a
 /// command of a few cm/s is not a motion the controller can meet, and without a bound,
 /// near-degenerate rows (coefficients of 1e-6) make such motions "feasible".
-const VELOCITY_BOX: f64 = 1e3;
+pub(crate) const VELOCITY_BOX: f64 = 1e3;
 
 /// The velocity cone `C_v = cone(−R_a⁻¹(:, n_af..3))` (eqs. (10)–(11)): the actions produced by
 /// pushing along the velocity-controlled directions. A row whose command is zero has no sign,

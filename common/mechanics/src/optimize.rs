@@ -622,7 +622,7 @@ pub fn optimize(
     if !(settings.step.is_finite() && settings.step > 0.0) {
         return Err(OptimizeError::Settings(format!(
             "step {} must be positive",
-            settings.step
+            sg_geometry::compact(settings.step)
         )));
     }
     if settings.parameters.is_empty() {

@@ -8,7 +8,7 @@ use std::str::FromStr;
 
 use thiserror::Error;
 
-use crate::scene::{Contact, Scene};
+use crate::scene::{self, Contact, Scene, SceneError};
 
 /// Which contact list.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash)]
@@ -60,13 +60,16 @@ pub enum ParameterError {
         /// How many contacts the list has.
         count: usize,
     },
-    /// A value that would make the scene invalid (non-finite, or a negative friction).
-    #[error("parameter {name}: {value} is not a valid value")]
+    /// A value that would make the scene invalid: the rule a scene file holds the same number
+    /// to (finite, a coordinate within the workspace bound, a friction coefficient from 0 to
+    /// 10).
+    #[error("parameter {name}: {source}")]
     InvalidValue {
         /// The parameter as written.
         name: String,
-        /// The value.
-        value: f64,
+        /// The rule the value breaks, naming the scene field it would set (boxed: a scene
+        /// error is large, a parameter error travels in every sweep result).
+        source: Box<SceneError>,
     },
 }
 
@@ -161,16 +164,24 @@ impl Parameter {
     /// Sets the parameter in `scene`.
     ///
     /// # Errors
-    /// [`ParameterError::NoSuchContact`], or [`ParameterError::InvalidValue`] for a non-finite
-    /// value or a negative friction coefficient (the scene is left unchanged).
+    /// [`ParameterError::NoSuchContact`], or [`ParameterError::InvalidValue`] for a value a
+    /// scene file could not hold either: not finite, a coordinate beyond the workspace bound,
+    /// a friction coefficient below 0 or above 10 (the scene is left unchanged).
     pub fn set(&self, scene: &mut Scene, value: f64) -> Result<(), ParameterError> {
         self.check(scene)?;
-        if !value.is_finite() || (self.quantity == Quantity::Mu && value < 0.0) {
-            return Err(ParameterError::InvalidValue {
-                name: self.to_string(),
-                value,
-            });
-        }
+        let (list, index) = match self.body {
+            Body::Env => ("env_contacts", self.contact),
+            Body::Hand => ("hand_contacts", self.contact),
+        };
+        let checked = match self.quantity {
+            Quantity::X => scene::coordinate(|| format!("{list}[{index}].p[0]"), value),
+            Quantity::Y => scene::coordinate(|| format!("{list}[{index}].p[1]"), value),
+            Quantity::Mu => scene::friction(|| format!("{list}[{index}].mu"), value),
+        };
+        checked.map_err(|source| ParameterError::InvalidValue {
+            name: self.to_string(),
+            source: Box::new(source),
+        })?;
         let list = match self.body {
             Body::Env => &mut scene.env_contacts_in_world,
             Body::Hand => &mut scene.hand_contacts_in_hand,

@@ -98,20 +98,46 @@ impl Rejection {
 }
 
 /// A planning failure that is not an outcome: the numerics could not answer.
+///
+/// On a validated scene (every number within its sane range, [`crate::SceneFile::validate`])
+/// none of these is expected; each names the scene input most likely to blame (the one
+/// farthest from 1 in order of magnitude, [`Scene::most_extreme_input`]), since a failure deep
+/// in the numerics says nothing about the file by itself.
 #[derive(Debug, Clone, PartialEq, Error)]
 #[non_exhaustive]
 pub enum PlanError {
-    /// V-feasibility could not be decided.
-    #[error("mode {mode}: {source}")]
+    /// V-feasibility could not be decided (a decomposition did not converge, the LP failed).
+    #[error("mode {mode}: {source} ({note}; check it and the contact geometry)")]
     Feasibility {
         /// The candidate being planned.
         mode: String,
         /// What failed.
         source: FeasibilityError,
+        /// Which input to look at ([`Scene::most_extreme_input`]).
+        note: String,
     },
-    /// The all-fixed cone could not be built.
-    #[error("all-fixed cone: {0}")]
-    Cone(#[from] ConeError),
+    /// The cones of all environment and all hand friction-cone edges could not be built.
+    #[error(
+        "the cones of all contact edges: {source} ({note}; check it, the contact points and \
+         the characteristic_length)"
+    )]
+    Cone {
+        /// What failed.
+        source: ConeError,
+        /// Which input to look at ([`Scene::most_extreme_input`]).
+        note: String,
+    },
+    /// A solved candidate came out with a NaN or infinite number: an overflow. No plan with
+    /// a non-finite number is ever returned as solved.
+    #[error("mode {mode}: the planned {quantity} is not finite, an overflow ({note}; check it)")]
+    NonFinite {
+        /// The candidate being planned.
+        mode: String,
+        /// The first non-finite quantity of the solution, e.g. `hand twist`.
+        quantity: &'static str,
+        /// Which input to look at ([`Scene::most_extreme_input`]).
+        note: String,
+    },
     /// `stamp_mode` got a mode with the wrong number of letters.
     #[error("mode {mode} has {len} letters but the scene has {contacts} contacts")]
     ModeLength {
@@ -230,6 +256,7 @@ fn rows_matrix(rows: &[RowVector6<f64>]) -> DMatrix<f64> {
 fn records<'a>(
     modes: &'a ModeSet,
     jacobians: &ContactJacobians,
+    scene: &Scene,
     settings: &PlannerSettings,
 ) -> Result<Vec<Record<'a>>, PlanError> {
     let tol = settings.analysis.tolerances.positive_margin;
@@ -249,6 +276,7 @@ fn records<'a>(
             PlanError::Feasibility {
                 mode: m.mode.to_string(),
                 source: e.into(),
+                note: scene.extreme_input_note(),
             }
         })?;
         let inequality = rows_matrix(&rows.inequality);
@@ -327,6 +355,7 @@ impl Context<'_> {
             .map_err(|source| PlanError::Feasibility {
                 mode: r.mode.to_string(),
                 source,
+                note: self.scene.extreme_input_note(),
             })
         };
         // The goal first: if it is not V-feasible the others need not be tested.
@@ -358,7 +387,7 @@ impl Context<'_> {
         }
         let hand_twist = s_f * hfvc.r_a_inv * velocity_coords; // S_v⁻¹ = S_f
         let hand_wrench = s_v * hfvc.r_a_inv * force_coords;
-        Ok(Ok(Solution {
+        let solution = Solution {
             twist_basis: hfvc.r_a * s_v,
             wrench_basis: hfvc.r_a * s_f,
             hfvc,
@@ -369,7 +398,40 @@ impl Context<'_> {
             competitors: competitors.iter().map(|n| n.index).collect(),
             hand_twist,
             hand_wrench,
-        }))
+        };
+        match solution.first_non_finite() {
+            None => Ok(Ok(solution)),
+            Some(quantity) => Err(PlanError::NonFinite {
+                mode: r.mode.to_string(),
+                quantity,
+                note: self.scene.extreme_input_note(),
+            }),
+        }
+    }
+}
+
+impl Solution {
+    /// The first quantity of this solution with a NaN or infinite number, by name; `None`
+    /// when every number is finite (Φ_c may be `+∞`: no competitors).
+    pub fn first_non_finite(&self) -> Option<&'static str> {
+        let finite = |xs: &[f64]| xs.iter().all(|x| x.is_finite());
+        let checks: [(&'static str, bool); 11] = [
+            ("R_a", finite(self.hfvc.r_a.as_slice())),
+            ("R_a inverse", finite(self.hfvc.r_a_inv.as_slice())),
+            ("velocity command w_av", finite(&self.hfvc.w_av)),
+            ("force command eta_af", finite(&self.eta_af)),
+            ("Φ_g", self.phi_g.is_finite()),
+            (
+                "Φ_c",
+                !self.phi_c.is_nan() && self.phi_c != f64::NEG_INFINITY,
+            ),
+            ("Ψ", self.psi.is_finite()),
+            ("hand twist", finite(self.hand_twist.as_slice())),
+            ("hand wrench", finite(self.hand_wrench.as_slice())),
+            ("twist basis", finite(self.twist_basis.as_slice())),
+            ("wrench basis", finite(self.wrench_basis.as_slice())),
+        ];
+        checks.iter().find(|(_, ok)| !ok).map(|(name, _)| *name)
     }
 }
 
@@ -395,8 +457,13 @@ fn run(
             });
         }
     };
-    let (all_env, all_hand) = jacobians.all_edge_cones(&settings.analysis.tolerances)?;
-    let records = records(&modes, &jacobians, settings)?;
+    let (all_env, all_hand) = jacobians
+        .all_edge_cones(&settings.analysis.tolerances)
+        .map_err(|source| PlanError::Cone {
+            source,
+            note: scene.extreme_input_note(),
+        })?;
+    let records = records(&modes, &jacobians, scene, settings)?;
     let all_fixed = all_env
         .intersection(&all_hand, &settings.analysis.tolerances)
         .ok();

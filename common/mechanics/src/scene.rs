@@ -4,13 +4,22 @@
 //! A [`SceneFile`] is the file exactly as written (serde, unknown fields rejected); a [`Scene`]
 //! is what the mechanics use: validated, normals normalized, frames in the field names.
 //! [`SceneFile::validate`] is the only way from one to the other, so every scene the library
-//! sees has passed the same checks.
+//! sees has passed the same checks: every number finite and within a sane range (coordinates
+//! within the 10 m workspace bound and friction at most 10, as `sg_geometry::bounds` holds
+//! worlds and tasks to; the characteristic length within `sg_geometry`'s 1 mm to 10 m; a goal
+//! that some motion inside the planner's velocity box can meet), so that the numerics never
+//! overflow on a file and every error names the field that broke a rule.
 
 use nalgebra::Vector2;
 use serde::{Deserialize, Serialize};
-use sg_geometry::Pose2;
+use sg_geometry::bounds::{MAX_COORDINATE_M, MAX_FORCE_MAGNITUDE_N, MAX_FRICTION_COEFFICIENT};
+use sg_geometry::{
+    MAX_CHARACTERISTIC_LENGTH_M, MIN_CHARACTERISTIC_LENGTH_M, Pose2, compact, compact_list,
+    compact_quoted_numbers, is_sane_characteristic_length,
+};
 use thiserror::Error;
 
+use crate::feasibility::VELOCITY_BOX;
 use crate::mode::{ContactMode, Mode};
 
 /// Most contacts (environment and hand together) a scene may have: mode strings, message
@@ -22,6 +31,12 @@ pub const DEFAULT_FORCE_MAGNITUDE: f64 = 15.0;
 
 /// Default characteristic length L (m), `ALGORITHMS.md` §1.4.
 pub const DEFAULT_CHARACTERISTIC_LENGTH: f64 = 0.15;
+
+/// Largest accepted |entry| of a goal row G. A row is a direction, its scale is arbitrary; but
+/// the decompositions square and multiply entries, and rows of 1e300 overflow there (a
+/// singular value decomposition that cannot converge), so a row is written at a scale a person
+/// would write it.
+pub const MAX_GOAL_COEFFICIENT: f64 = 1e6;
 
 /// One point contact with Coulomb friction.
 ///
@@ -83,18 +98,65 @@ impl Scene {
     /// the field and its path); any other variant for a scene that parses but is invalid.
     pub fn from_json(text: &str) -> Result<Scene, SceneError> {
         let deserializer = &mut serde_json::Deserializer::from_str(text);
-        let file: SceneFile =
-            serde_path_to_error::deserialize(&mut *deserializer).map_err(|err| {
-                SceneError::Parse {
-                    path: err.path().to_string(),
-                    message: err.inner().to_string(),
-                }
-            })?;
-        deserializer.end().map_err(|err| SceneError::Parse {
-            path: ".".to_owned(),
-            message: err.to_string(),
-        })?;
+        let file: SceneFile = serde_path_to_error::deserialize(&mut *deserializer)
+            .map_err(|err| SceneError::from_json(Some(err.path()), err.inner()))?;
+        deserializer
+            .end()
+            .map_err(|err| SceneError::from_json(None, &err))?;
         file.validate()
+    }
+
+    /// The input number of the scene farthest from 1 in order of magnitude (largest
+    /// `|ln |x||`, zeros skipped), with its JSON path: what to look at first when the numerics
+    /// overflow or do not converge. Normals are left out (they are normalized on reading).
+    pub fn most_extreme_input(&self) -> Option<(String, f64)> {
+        let mut inputs: Vec<(String, f64)> = Vec::new();
+        for (list, contacts) in [
+            ("env_contacts", &self.env_contacts_in_world),
+            ("hand_contacts", &self.hand_contacts_in_hand),
+        ] {
+            for (i, c) in contacts.iter().enumerate() {
+                inputs.push((format!("{list}[{i}].p[0]"), c.point.x));
+                inputs.push((format!("{list}[{i}].p[1]"), c.point.y));
+                inputs.push((format!("{list}[{i}].mu"), c.mu));
+            }
+        }
+        let p = self.world_from_hand.translation;
+        inputs.push(("hand_pose.p[0]".to_owned(), p.x));
+        inputs.push(("hand_pose.p[1]".to_owned(), p.y));
+        inputs.push(("hand_pose.theta".to_owned(), self.world_from_hand.theta));
+        if let Some(goal) = &self.goal {
+            for (i, row) in goal.rows.iter().enumerate() {
+                for (j, &g) in row.iter().enumerate() {
+                    inputs.push((format!("goal.G[{i}][{j}]"), g));
+                }
+            }
+            for (i, &b) in goal.b.iter().enumerate() {
+                inputs.push((format!("goal.b[{i}]"), b));
+            }
+        }
+        inputs.push(("force_magnitude".to_owned(), self.force_magnitude));
+        inputs.push((
+            "characteristic_length".to_owned(),
+            self.characteristic_length,
+        ));
+        inputs
+            .into_iter()
+            .filter(|(_, x)| *x != 0.0)
+            .max_by(|(_, a), (_, b)| a.abs().ln().abs().total_cmp(&b.abs().ln().abs()))
+    }
+
+    /// "the scene's most extreme input is `goal.b[0]` = 1e308", for numerical errors.
+    pub(crate) fn extreme_input_note(&self) -> String {
+        self.most_extreme_input().map_or_else(
+            || "the scene has no non-zero input".to_owned(),
+            |(field, x)| {
+                format!(
+                    "the scene's most extreme input is `{field}` = {}",
+                    compact(x)
+                )
+            },
+        )
     }
 
     /// The file form of this scene (normals written as stored, i.e. unit length).
@@ -148,10 +210,10 @@ pub struct SceneFile {
     /// Goal mode letters, environment contacts first.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub goal_mode: Option<String>,
-    /// Nominal force magnitude K (N, default 15).
+    /// Nominal force magnitude K (N, default 15, > 0, at most 10⁴).
     #[serde(default = "default_force_magnitude")]
     pub force_magnitude: f64,
-    /// Characteristic length L (m, default 0.15).
+    /// Characteristic length L (m, default 0.15, 0.001 to 10).
     #[serde(default = "default_characteristic_length")]
     pub characteristic_length: f64,
 }
@@ -168,11 +230,11 @@ fn default_characteristic_length() -> f64 {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct ContactFile {
-    /// Point (m).
+    /// Point (m, each coordinate within ±10).
     pub p: [f64; 2],
     /// Normal into the object (any non-zero length).
     pub n: [f64; 2],
-    /// Friction coefficient.
+    /// Friction coefficient (0 to 10).
     pub mu: f64,
 }
 
@@ -180,7 +242,7 @@ pub struct ContactFile {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct PoseFile {
-    /// Position of the hand frame's origin in the world (m).
+    /// Position of the hand frame's origin in the world (m, each coordinate within ±10).
     pub p: [f64; 2],
     /// Angle of the hand frame's x-axis in the world (rad).
     pub theta: f64,
@@ -190,10 +252,11 @@ pub struct PoseFile {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct GoalFile {
-    /// Rows of G (6 entries each).
+    /// Rows of G (6 entries each, each within ±10⁶).
     #[serde(rename = "G")]
     pub g: Vec<Vec<f64>>,
-    /// Right-hand side.
+    /// Right-hand side: `|b_i|` at most what a motion inside the planner's velocity box can
+    /// give, `1000 · Σ_k |G_ik| s_k` with `s_k = 1/L` for the angular columns, else 1.
     pub b: Vec<f64>,
 }
 
@@ -203,11 +266,20 @@ pub struct GoalFile {
 #[non_exhaustive]
 pub enum SceneError {
     /// The text is not valid JSON for the schema (syntax, unknown field, missing field, type).
-    #[error("{path}: {message}")]
+    #[error(
+        "line {line}, column {column}: {}{message}",
+        path.as_ref().map_or_else(String::new, |p| format!("{p}: "))
+    )]
     Parse {
-        /// Where in the document (`.` for the top level).
-        path: String,
-        /// The parser's message.
+        /// Where in the document (`hand_contacts[1].n`); `None` at the top level and where
+        /// the parser cannot tell (a syntax error such as a key that is not a string: the line
+        /// and column say where).
+        path: Option<String>,
+        /// 1-based line of the error.
+        line: usize,
+        /// 1-based column of the error.
+        column: usize,
+        /// The parser's message, without its position and with numbers compacted.
         message: String,
     },
     /// A number is NaN or infinite.
@@ -219,7 +291,7 @@ pub enum SceneError {
         value: f64,
     },
     /// A contact normal has (almost) zero length and so no direction.
-    #[error("{field}: normal [{}, {}] has zero length", value[0], value[1])]
+    #[error("{field}: normal {} has zero length", compact_list(value))]
     ZeroNormal {
         /// The field.
         field: String,
@@ -227,7 +299,7 @@ pub enum SceneError {
         value: [f64; 2],
     },
     /// A friction coefficient is negative.
-    #[error("{field}: friction coefficient {value} is negative")]
+    #[error("{field}: friction coefficient {} is negative", compact(*value))]
     NegativeFriction {
         /// The field.
         field: String,
@@ -235,12 +307,24 @@ pub enum SceneError {
         value: f64,
     },
     /// A quantity that must be positive is not.
-    #[error("{field}: {value} must be positive")]
+    #[error("{field}: {} must be positive", compact(*value))]
     NotPositive {
         /// The field.
         field: String,
         /// The value.
         value: f64,
+    },
+    /// A finite number outside its sane range (a position beyond the workspace bound, a
+    /// friction coefficient above 10, a characteristic length outside 1 mm to 10 m, a goal no
+    /// motion within the planner's velocity box can meet).
+    #[error("{field}: {} {why}", compact(*value))]
+    OutOfRange {
+        /// The field.
+        field: String,
+        /// The value.
+        value: f64,
+        /// The range it breaks and why the range is there.
+        why: String,
     },
     /// A contact list is empty: a shared grasp needs both environment and hand contacts.
     #[error("{field}: at least one contact is needed")]
@@ -320,6 +404,79 @@ fn positive(field: &str, value: f64) -> Result<f64, SceneError> {
     }
 }
 
+/// `Ok(value)` when `ok`, else [`SceneError::OutOfRange`] with `why`.
+fn in_range(
+    field: impl Fn() -> String,
+    value: f64,
+    ok: bool,
+    why: impl Fn() -> String,
+) -> Result<f64, SceneError> {
+    if ok {
+        Ok(value)
+    } else {
+        Err(SceneError::OutOfRange {
+            field: field(),
+            value,
+            why: why(),
+        })
+    }
+}
+
+/// A point coordinate: finite and within ±[`MAX_COORDINATE_M`], the workspace bound. Also the
+/// rule of a swept or optimized contact coordinate ([`crate::Parameter::set`]).
+pub(crate) fn coordinate(field: impl Fn() -> String, value: f64) -> Result<f64, SceneError> {
+    finite(&field, value)?;
+    in_range(field, value, value.abs() <= MAX_COORDINATE_M, || {
+        format!("is outside ±{MAX_COORDINATE_M} m, the workspace bound")
+    })
+}
+
+/// A friction coefficient: finite, ≥ 0 and at most [`MAX_FRICTION_COEFFICIENT`]. Also the
+/// rule of a swept or optimized friction coefficient ([`crate::Parameter::set`]).
+pub(crate) fn friction(field: impl Fn() -> String, mu: f64) -> Result<f64, SceneError> {
+    finite(&field, mu)?;
+    if mu < 0.0 {
+        return Err(SceneError::NegativeFriction {
+            field: field(),
+            value: mu,
+        });
+    }
+    in_range(field, mu, mu <= MAX_FRICTION_COEFFICIENT, || {
+        format!("is above {MAX_FRICTION_COEFFICIENT}, the largest sane friction coefficient")
+    })
+}
+
+impl SceneError {
+    /// A `serde_json` error as [`SceneError::Parse`]: the known part of `path` (up to the
+    /// first segment the parser could not name; none for the top level), the position, and the
+    /// message without the " at line L column C" that `serde_json` appends.
+    fn from_json(path: Option<&serde_path_to_error::Path>, err: &serde_json::Error) -> Self {
+        use serde_path_to_error::Segment;
+        let mut known = String::new();
+        for segment in path.into_iter().flat_map(serde_path_to_error::Path::iter) {
+            match segment {
+                Segment::Seq { index } => known.push_str(&format!("[{index}]")),
+                Segment::Map { key } | Segment::Enum { variant: key } => {
+                    if !known.is_empty() {
+                        known.push('.');
+                    }
+                    known.push_str(key);
+                }
+                Segment::Unknown => break,
+            }
+        }
+        let shown = err.to_string();
+        let position = format!(" at line {} column {}", err.line(), err.column());
+        let message = shown.strip_suffix(&position).unwrap_or(&shown);
+        Self::Parse {
+            path: (!known.is_empty()).then_some(known),
+            line: err.line(),
+            column: err.column(),
+            message: compact_quoted_numbers(message),
+        }
+    }
+}
+
 /// Normals whose largest component is below this have no usable direction.
 const MIN_NORMAL_LENGTH: f64 = 1e-9;
 
@@ -339,18 +496,12 @@ impl ContactFile {
     fn validate(&self, list: &str, index: usize) -> Result<Contact, SceneError> {
         let field = |name: &str| format!("{list}[{index}].{name}");
         for (k, &v) in self.p.iter().enumerate() {
-            finite(|| format!("{}[{k}]", field("p")), v)?;
+            coordinate(|| format!("{}[{k}]", field("p")), v)?;
         }
         for (k, &v) in self.n.iter().enumerate() {
             finite(|| format!("{}[{k}]", field("n")), v)?;
         }
-        finite(|| field("mu"), self.mu)?;
-        if self.mu < 0.0 {
-            return Err(SceneError::NegativeFriction {
-                field: field("mu"),
-                value: self.mu,
-            });
-        }
+        friction(|| field("mu"), self.mu)?;
         let normal = Vector2::new(self.n[0], self.n[1]);
         if normal.amax() < MIN_NORMAL_LENGTH {
             return Err(SceneError::ZeroNormal {
@@ -367,7 +518,9 @@ impl ContactFile {
 }
 
 impl GoalFile {
-    fn validate(&self) -> Result<VelocityGoal, SceneError> {
+    /// Checks the goal's shape and numbers; `length` is the scene's (validated)
+    /// characteristic length, which scales the angular columns of G.
+    fn validate(&self, length: f64) -> Result<VelocityGoal, SceneError> {
         let mut rows = Vec::with_capacity(self.g.len());
         for (i, row) in self.g.iter().enumerate() {
             let fixed: [f64; 6] =
@@ -378,7 +531,15 @@ impl GoalFile {
                         len: row.len(),
                     })?;
             for (k, &v) in fixed.iter().enumerate() {
-                finite(|| format!("goal.G[{i}][{k}]"), v)?;
+                let field = || format!("goal.G[{i}][{k}]");
+                finite(field, v)?;
+                in_range(field, v, v.abs() <= MAX_GOAL_COEFFICIENT, || {
+                    format!(
+                        "is outside ±{}, the largest goal coefficient (a row is a direction: \
+                         write it at a readable scale)",
+                        compact(MAX_GOAL_COEFFICIENT)
+                    )
+                })?;
             }
             rows.push(fixed);
         }
@@ -393,6 +554,35 @@ impl GoalFile {
         }
         if rows.is_empty() {
             return Err(SceneError::EmptyGoal);
+        }
+        for (i, (row, &b)) in rows.iter().zip(&self.b).enumerate() {
+            // Row i in the scaled space is G_i · diag(1, 1, 1/L, 1, 1, 1/L); a V inside the
+            // planner's velocity box (|V_k| ≤ B) reaches at most B · Σ_k |G_s,ik|.
+            let reach: f64 = row
+                .iter()
+                .enumerate()
+                .map(|(k, g)| {
+                    if k == 2 || k == 5 {
+                        g.abs() / length
+                    } else {
+                        g.abs()
+                    }
+                })
+                .sum::<f64>()
+                * VELOCITY_BOX;
+            in_range(
+                || format!("goal.b[{i}]"),
+                b,
+                b.abs() <= reach,
+                || {
+                    format!(
+                        "asks for more than any motion the planner considers can give: with \
+                     |V| ≤ {} (scaled m/s, the V-feasibility box) row {i} of G reaches |b| ≤ {}",
+                        compact(VELOCITY_BOX),
+                        compact(reach)
+                    )
+                },
+            )?;
         }
         Ok(VelocityGoal {
             rows,
@@ -416,10 +606,37 @@ impl SceneFile {
                 max: MAX_CONTACTS,
             });
         }
-        finite(|| "hand_pose.p[0]".to_owned(), self.hand_pose.p[0])?;
-        finite(|| "hand_pose.p[1]".to_owned(), self.hand_pose.p[1])?;
+        coordinate(|| "hand_pose.p[0]".to_owned(), self.hand_pose.p[0])?;
+        coordinate(|| "hand_pose.p[1]".to_owned(), self.hand_pose.p[1])?;
         finite(|| "hand_pose.theta".to_owned(), self.hand_pose.theta)?;
-        let goal = self.goal.as_ref().map(GoalFile::validate).transpose()?;
+        let force_magnitude = positive("force_magnitude", self.force_magnitude)?;
+        in_range(
+            || "force_magnitude".to_owned(),
+            force_magnitude,
+            force_magnitude <= MAX_FORCE_MAGNITUDE_N,
+            || {
+                format!(
+                    "is above {}, the largest sane force magnitude (N)",
+                    compact(MAX_FORCE_MAGNITUDE_N)
+                )
+            },
+        )?;
+        let length = positive("characteristic_length", self.characteristic_length)?;
+        in_range(
+            || "characteristic_length".to_owned(),
+            length,
+            is_sane_characteristic_length(length),
+            || {
+                format!(
+                    "is outside {} to {} m, the sane range of the characteristic length (the \
+                     object's size: torques are divided and angular rates multiplied by it, and \
+                     far outside this range the cones and margins lose every digit)",
+                    compact(MIN_CHARACTERISTIC_LENGTH_M),
+                    compact(MAX_CHARACTERISTIC_LENGTH_M)
+                )
+            },
+        )?;
+        let goal = self.goal.as_ref().map(|g| g.validate(length)).transpose()?;
         let goal_mode = self
             .goal_mode
             .as_deref()
@@ -436,8 +653,8 @@ impl SceneFile {
             ),
             goal,
             goal_mode,
-            force_magnitude: positive("force_magnitude", self.force_magnitude)?,
-            characteristic_length: positive("characteristic_length", self.characteristic_length)?,
+            force_magnitude,
+            characteristic_length: length,
         })
     }
 

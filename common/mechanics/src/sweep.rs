@@ -49,6 +49,7 @@
 use std::sync::Mutex;
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 
+use sg_geometry::compact;
 use thiserror::Error;
 
 use crate::analysis::analyze_mode;
@@ -276,7 +277,11 @@ pub enum SweepError {
     #[error("parameter {0} is varied or tied more than once")]
     Duplicate(String),
     /// A range whose ends are not finite or not in increasing order.
-    #[error("parameter {parameter}: the range {low}:{high} is empty (need finite low < high)")]
+    #[error(
+        "parameter {parameter}: the range {}:{} is empty (need finite low < high)",
+        compact(*low),
+        compact(*high)
+    )]
     EmptyRange {
         /// The parameter.
         parameter: String,
@@ -295,7 +300,9 @@ pub enum SweepError {
     },
     /// A parameter bound can fall below the range's lower end.
     #[error(
-        "parameter {parameter}: its upper bound {bound} can be as low as {bound_low}, below the lower end {low}"
+        "parameter {parameter}: its upper bound {bound} can be as low as {}, below the lower end {}",
+        compact(*bound_low),
+        compact(*low)
     )]
     BoundBelowLow {
         /// The parameter.

@@ -57,20 +57,36 @@ fn validate_err(file: &SceneFile) -> SceneError {
     }
 }
 
-/// Asserts `err` is `Parse` at `path` with a message containing every piece of `needles`, and
-/// that the Display text starts with the path.
+/// Asserts `err` is `Parse` at `path` (`.`: the top level, no path) with a message containing
+/// every piece of `needles`, and that the Display text gives the position, then the path.
 fn assert_parse(err: &SceneError, expected_path: &str, needles: &[&str]) {
-    let SceneError::Parse { path, message } = err else {
+    let SceneError::Parse {
+        path,
+        line,
+        column,
+        message,
+    } = err
+    else {
         panic!("expected SceneError::Parse, got {err:?}");
     };
-    assert_eq!(path, expected_path, "path of {err:?}");
+    let expected = (expected_path != ".").then_some(expected_path);
+    assert_eq!(path.as_deref(), expected, "path of {err:?}");
     for needle in needles {
         assert!(message.contains(needle), "{message:?} lacks {needle:?}");
     }
-    let text = err.to_string();
     assert!(
-        text.starts_with(&format!("{expected_path}: ")),
-        "display {text:?} does not start with the path {expected_path:?}"
+        !message.contains(" at line "),
+        "{message:?} repeats the position"
+    );
+    let text = err.to_string();
+    let position = format!("line {line}, column {column}: ");
+    let prefix = match expected {
+        Some(p) => format!("{position}{p}: "),
+        None => position,
+    };
+    assert!(
+        text.starts_with(&prefix),
+        "display {text:?} does not start with {prefix:?}"
     );
 }
 
@@ -184,7 +200,7 @@ fn wrong_type_and_wrong_array_length_are_parse_errors() {
     // serde_json reports a 3-entry array for a [f64; 2] as "trailing characters".
     assert!(matches!(
         parse_err(&v),
-        SceneError::Parse { ref path, .. } if path == "hand_pose.p"
+        SceneError::Parse { ref path, .. } if path.as_deref() == Some("hand_pose.p")
     ));
 }
 
@@ -750,4 +766,164 @@ fn huge_normal_normalizes_to_unit_length() {
     let scene = parse(&v).expect("a finite non-zero normal is valid");
     let n = scene.hand_contacts_in_hand[1].normal;
     assert!((n.norm() - 1.0).abs() < 1e-12, "{n:?}");
+}
+
+// ---------------------------------------------------------------- sane ranges (issue 12)
+
+#[test]
+fn positions_beyond_the_workspace_bound_are_out_of_range() {
+    for (list, index, value) in [("env_contacts", 0, 1e308), ("hand_contacts", 1, -10.5)] {
+        let mut v = base();
+        v[list][index]["p"][1] = json!(value);
+        let err = parse_err(&v);
+        let field = format!("{list}[{index}].p[1]");
+        assert_eq!(
+            err.to_string(),
+            format!(
+                "{field}: {} is outside ±10 m, the workspace bound",
+                sg_geometry::compact(value)
+            )
+        );
+        assert!(matches!(err, SceneError::OutOfRange { .. }), "{err:?}");
+    }
+    let mut v = base();
+    v["hand_pose"]["p"][0] = json!(-1e308);
+    assert_display_has(&parse_err(&v), &["hand_pose.p[0]: -1e308 is outside ±10 m"]);
+    let mut v = base();
+    v["hand_pose"]["p"] = json!([10.0, -10.0]);
+    parse(&v).expect("the bound itself is accepted");
+}
+
+#[test]
+fn friction_above_ten_is_out_of_range() {
+    let mut v = base();
+    v["hand_contacts"][0]["mu"] = json!(1e308);
+    assert_eq!(
+        parse_err(&v).to_string(),
+        "hand_contacts[0].mu: 1e308 is above 10, the largest sane friction coefficient"
+    );
+    let mut v = base();
+    v["hand_contacts"][0]["mu"] = json!(10.0);
+    parse(&v).expect("10 itself is accepted");
+}
+
+#[test]
+fn the_characteristic_length_is_held_to_the_sane_range() {
+    for length in [5e-324, 9e-4, 10.5, 1e308] {
+        let mut v = base();
+        v["characteristic_length"] = json!(length);
+        let err = parse_err(&v);
+        let shown = err.to_string();
+        assert!(
+            shown.starts_with(&format!(
+                "characteristic_length: {} is outside 0.001 to 10 m, the sane range of the \
+                 characteristic length",
+                sg_geometry::compact(length)
+            )),
+            "{shown}"
+        );
+    }
+    for length in [1e-3, 10.0] {
+        let mut v = base();
+        v["characteristic_length"] = json!(length);
+        parse(&v).expect("the range is closed");
+    }
+}
+
+#[test]
+fn a_huge_force_magnitude_is_out_of_range() {
+    let mut v = base();
+    v["force_magnitude"] = json!(1e308);
+    assert_eq!(
+        parse_err(&v).to_string(),
+        "force_magnitude: 1e308 is above 10000, the largest sane force magnitude (N)"
+    );
+}
+
+#[test]
+fn a_goal_no_motion_in_the_velocity_box_can_meet_is_refused() {
+    // The issue's case: b = 1e308 used to plan "ok" with a null command.
+    let mut v = base_with_goal();
+    v["goal"]["b"] = json!([1e308]);
+    let err = parse_err(&v);
+    assert_eq!(
+        err.to_string(),
+        "goal.b[0]: 1e308 asks for more than any motion the planner considers can give: with \
+         |V| ≤ 1000 (scaled m/s, the V-feasibility box) row 0 of G reaches |b| ≤ 1000"
+    );
+    // An angular row reaches 1000 / L (L = 0.15 m).
+    let mut v = base_with_goal();
+    v["goal"] = json!({"G": [[0, 0, 1, 0, 0, 0]], "b": [6000.0]});
+    parse(&v).expect("6000 rad/s·L is inside the box for L = 0.15");
+    v["goal"]["b"] = json!([7000.0]);
+    assert_display_has(&parse_err(&v), &["goal.b[0]: 7000 asks", "|b| ≤ 6666.66"]);
+    // A zero row can only ask for zero.
+    let mut v = base_with_goal();
+    v["goal"] = json!({"G": [[0, 0, 0, 0, 0, 0]], "b": [0.1]});
+    assert_display_has(&parse_err(&v), &["goal.b[0]: 0.1 asks", "|b| ≤ 0"]);
+}
+
+#[test]
+fn huge_goal_coefficients_are_out_of_range() {
+    let mut v = base_with_goal();
+    v["goal"] = json!({"G": [[1e300, 0, 0, 0, 0, 0]], "b": [1e300]});
+    assert_display_has(
+        &parse_err(&v),
+        &["goal.G[0][0]: 1e300 is outside ±1000000, the largest goal coefficient"],
+    );
+}
+
+#[test]
+fn echoed_numbers_are_compact() {
+    let mut v = base();
+    v["env_contacts"][1]["mu"] = json!(-1e308);
+    assert_eq!(
+        parse_err(&v).to_string(),
+        "env_contacts[1].mu: friction coefficient -1e308 is negative"
+    );
+    let mut v = base();
+    v["env_contacts"][0]["n"] = json!([1e-300, 5e-324]);
+    assert_eq!(
+        parse_err(&v).to_string(),
+        "env_contacts[0].n: normal [1e-300, 5e-324] has zero length"
+    );
+    let mut v = base();
+    v["force_magnitude"] = json!(-1e308);
+    assert_eq!(
+        parse_err(&v).to_string(),
+        "force_magnitude: -1e308 must be positive"
+    );
+}
+
+#[test]
+fn syntax_errors_give_line_and_column_and_no_unknown_path() {
+    // A key that is not a string: the parser cannot name a path, the position says where.
+    let text = "{\n  \"name\": \"x\",\n  5: 1\n}";
+    let err = Scene::from_json(text).expect_err("not JSON");
+    assert_eq!(
+        err,
+        SceneError::Parse {
+            path: None,
+            line: 3,
+            column: 3,
+            message: "key must be a string".to_owned(),
+        }
+    );
+    assert_eq!(err.to_string(), "line 3, column 3: key must be a string");
+    assert!(!err.to_string().contains('?'), "{err}");
+    // A type error inside a contact: path and position.
+    let mut v = base();
+    v["env_contacts"][1]["mu"] = json!("slippery");
+    let text = serde_json::to_string_pretty(&v).expect("JSON");
+    let err = Scene::from_json(&text).expect_err("a string for mu");
+    let SceneError::Parse { path, line, .. } = &err else {
+        panic!("{err:?}");
+    };
+    assert_eq!(path.as_deref(), Some("env_contacts[1].mu"));
+    let expected_line = text
+        .lines()
+        .position(|l| l.contains("slippery"))
+        .expect("the line")
+        + 1;
+    assert_eq!(*line, expected_line, "{err}");
 }

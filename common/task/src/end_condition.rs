@@ -3,6 +3,8 @@
 //! works with the lockstep simulator's simulated clock).
 
 use serde::{Deserialize, Serialize};
+use sg_config::check;
+use sg_geometry::compact;
 
 use crate::error::Invalid;
 
@@ -61,20 +63,21 @@ impl EndCondition {
     pub(crate) fn validate(&self, prefix: &str) -> Result<(), Invalid> {
         let field = format!("{prefix}.{}", self.key());
         let v = self.value();
-        if !v.is_finite() {
-            return Err(Invalid::new(field, v, "must be a finite number"));
-        }
         match self {
-            Self::ObjectRotatedRad(_) | Self::HandRotatedRad(_) if v == 0.0 => Err(Invalid::new(
-                field,
-                v,
-                "a rotation to reach must not be zero (its sign gives the direction)",
-            )),
-            Self::ObjectMovedM(_) | Self::ElapsedS(_) if v <= 0.0 => {
-                Err(Invalid::new(field, v, "must be greater than zero"))
+            Self::ObjectRotatedRad(_) | Self::HandRotatedRad(_) => {
+                check::finite(&field, v)?;
+                if v == 0.0 {
+                    return Err(Invalid::new(
+                        field,
+                        compact(v),
+                        "a rotation to reach must not be zero (its sign gives the direction)",
+                    ));
+                }
             }
-            _ => Ok(()),
+            Self::ObjectMovedM(_) | Self::ElapsedS(_) => check::positive(&field, v)?,
+            Self::ObjectAngleRad(_) | Self::HandAngleRad(_) => check::finite(&field, v)?,
         }
+        Ok(())
     }
 }
 

@@ -1,6 +1,6 @@
 //! [`TaskError`]: everything that can go wrong while reading, parsing or validating a task file.
 
-use sg_config::line_column;
+use sg_config::{ConfigError, display_position, line_column};
 use std::path::{Path, PathBuf};
 
 /// The path used in errors for text that did not come from a file.
@@ -24,7 +24,7 @@ pub enum TaskError {
     },
     /// The text is not valid TOML, or does not match the schema (unknown field, wrong type,
     /// missing required field, wrong `kind`).
-    #[error("{}:{}:{}: {field}: {message}", path.display(), display_pos(*line), display_pos(*column))]
+    #[error("{}{}: {field}: {message}", path.display(), display_position(*line, *column))]
     Parse {
         /// The file being parsed ([`IN_MEMORY_PATH`] for text parsed from memory).
         path: PathBuf,
@@ -36,6 +36,28 @@ pub enum TaskError {
         field: String,
         /// The parser's message, e.g. "unknown field `goall`, expected one of …".
         message: String,
+    },
+    /// A setup's task and world describe different bodies: a task's geometry sections
+    /// (`[object]`, `[[environment]]`, `[friction]`, `[hand.shape]`) must be the simulator
+    /// world's, or the planner plans for a world the simulator does not run
+    /// ([`crate::check_world_matches_task`]).
+    #[error(
+        "{} and {} disagree on `{field}`: the task has {task_value}, the world {world_value} \
+         (a task's [object], [[environment]], [friction] and [hand.shape] must be its world's)",
+        task_path.display(),
+        world_path.display()
+    )]
+    WorldMismatch {
+        /// The task file.
+        task_path: PathBuf,
+        /// The world file.
+        world_path: PathBuf,
+        /// Dotted path of the first field that differs, the same in both files.
+        field: String,
+        /// The task's value, formatted for humans.
+        task_value: String,
+        /// The world's value, formatted for humans.
+        world_value: String,
     },
     /// The file parsed but a value breaks a rule.
     #[error("{}: invalid `{field}` = {value}: {reason}", path.display())]
@@ -61,14 +83,16 @@ pub(crate) struct Invalid {
 }
 
 impl Invalid {
+    /// A broken rule; `value` is text, so a number reaches it through
+    /// [`sg_geometry::compact`] (the messages echo `1e308`, not 309 digits).
     pub(crate) fn new(
         field: impl Into<String>,
-        value: impl std::fmt::Display,
+        value: impl Into<String>,
         reason: impl Into<String>,
     ) -> Self {
         Self {
             field: field.into(),
-            value: value.to_string(),
+            value: value.into(),
             reason: reason.into(),
         }
     }
@@ -83,8 +107,25 @@ impl Invalid {
     }
 }
 
-fn display_pos(pos: Option<usize>) -> String {
-    pos.map_or_else(|| "?".to_owned(), |p| p.to_string())
+/// A rule of sg-config's shared checks ([`sg_config::check`], the simulator world's
+/// validation) broken by a task field: the same field path, value and reason.
+impl From<ConfigError> for Invalid {
+    fn from(error: ConfigError) -> Self {
+        match error {
+            ConfigError::Invalid {
+                field,
+                value,
+                reason,
+                ..
+            } => Self {
+                field,
+                value,
+                reason,
+            },
+            // The checks only build `Invalid`; anything else is still reported, at the top.
+            other => Self::new(".", "", other.to_string()),
+        }
+    }
 }
 
 impl TaskError {
@@ -103,15 +144,18 @@ impl TaskError {
             line,
             column,
             field,
-            message: err.message().trim_end().to_owned(),
+            message: sg_geometry::compact_quoted_numbers(err.message().trim_end()),
         }
     }
 
-    /// The dotted field path of a parse or validation error (`None` for I/O errors).
+    /// The dotted field path of a parse, validation or mismatch error (`None` for I/O
+    /// errors).
     pub fn field(&self) -> Option<&str> {
         match self {
             Self::Io { .. } => None,
-            Self::Parse { field, .. } | Self::Invalid { field, .. } => Some(field),
+            Self::Parse { field, .. }
+            | Self::Invalid { field, .. }
+            | Self::WorldMismatch { field, .. } => Some(field),
         }
     }
 }

@@ -33,7 +33,9 @@
 //! `{ object_static = true, hand_angular_velocity_rad_s = -0.1 }`.
 
 use serde::{Deserialize, Serialize};
-use sg_geometry::Pose2;
+use sg_config::check;
+use sg_geometry::bounds::{MAX_ANGULAR_SPEED_RAD_PER_S, MAX_SPEED_M_PER_S};
+use sg_geometry::{Pose2, compact_list};
 use sg_mechanics::VelocityGoal;
 
 use crate::error::Invalid;
@@ -96,21 +98,13 @@ fn exclusive(
     match vector {
         Some(v) if x.is_some() || y.is_some() => Err(Invalid::new(
             format!("{prefix}.{body}_velocity_m_s"),
-            format!("{v:?}"),
+            compact_list(&v),
             format!(
                 "give either {body}_velocity_m_s or its {body}_velocity_x_m_s / \
                  {body}_velocity_y_m_s components, not both"
             ),
         )),
         _ => Ok(()),
-    }
-}
-
-fn finite(field: String, value: f64) -> Result<(), Invalid> {
-    if value.is_finite() {
-        Ok(())
-    } else {
-        Err(Invalid::new(field, value, "must be a finite number"))
     }
 }
 
@@ -165,19 +159,26 @@ impl Goal {
         ];
         for (name, value) in named {
             if let Some(v) = value {
-                finite(format!("{prefix}.{name}"), v)?;
+                let (max, what) = if name.ends_with("_rad_s") {
+                    (
+                        MAX_ANGULAR_SPEED_RAD_PER_S,
+                        "the largest sane angular speed",
+                    )
+                } else {
+                    (MAX_SPEED_M_PER_S, "the largest sane speed")
+                };
+                check::magnitude_at_most(&format!("{prefix}.{name}"), v, max, what)?;
             }
         }
         let object_motion =
             object.iter().any(Option::is_some) || self.object_angular_velocity_rad_s.is_some();
         if let Some(q) = self.object_velocity_point_in_world_m {
             let field = format!("{prefix}.object_velocity_point_in_world_m");
-            finite(format!("{field}[0]"), q[0])?;
-            finite(format!("{field}[1]"), q[1])?;
+            check::point(&field, &q)?;
             if object.iter().all(Option::is_none) {
                 return Err(Invalid::new(
                     field,
-                    format!("{q:?}"),
+                    compact_list(&q),
                     "a velocity point needs an object velocity (object_velocity_m_s or a component)",
                 ));
             }
@@ -185,7 +186,7 @@ impl Goal {
         if self.object_static && object_motion {
             return Err(Invalid::new(
                 format!("{prefix}.object_static"),
-                true,
+                "true",
                 "a static object cannot also have an object velocity",
             ));
         }

@@ -16,6 +16,9 @@
 //! simulator's truth. [`StageTracker`] says, estimate by estimate, when a stage's end
 //! condition is met or its timeout has passed.
 //!
+//! [`check_world_matches_task`] checks that a setup's task and simulator world describe the same
+//! bodies.
+//!
 //! Pure: no IPC, no clocks; the only I/O is [`load_task`] reading its file.
 //!
 //! ```
@@ -59,6 +62,7 @@ mod error;
 mod goal;
 mod task;
 mod tracker;
+mod world_match;
 
 pub use build::{BuiltScene, SceneBuildError, build_scene};
 pub use contacts::{
@@ -69,3 +73,4 @@ pub use error::{IN_MEMORY_PATH, TaskError};
 pub use goal::Goal;
 pub use task::{Stage, Task, TaskHand, TaskKind, load_task, to_pose};
 pub use tracker::{Observation, StageEvent, StageTracker, TaskProgress};
+pub use world_match::check_world_matches_task;

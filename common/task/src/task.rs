@@ -4,7 +4,14 @@
 use std::path::Path;
 
 use serde::{Deserialize, Serialize};
-use sg_config::{EnvironmentSegment, Friction, FtSensor, Hand, HandShape, Object, Pose2, SimWorld};
+use sg_config::{
+    EnvironmentSegment, Friction, FtSensor, Hand, HandShape, Object, Pose2, SimWorld, check,
+};
+use sg_geometry::bounds::MAX_FORCE_MAGNITUDE_N;
+use sg_geometry::{
+    MAX_CHARACTERISTIC_LENGTH_M, MIN_CHARACTERISTIC_LENGTH_M, compact,
+    is_sane_characteristic_length,
+};
 
 use crate::end_condition::EndCondition;
 use crate::error::{IN_MEMORY_PATH, Invalid, TaskError};
@@ -24,10 +31,12 @@ pub struct Task {
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub description: Option<String>,
     /// Characteristic length L that scales torques and angular rates in the planner
-    /// (`ALGORITHMS.md` §1.4; m, default: 0.15, > 0). It travels in every action.
+    /// (`ALGORITHMS.md` §1.4; m, default: 0.15, 0.001 to 10: `sg_geometry`'s range). It
+    /// travels in every action.
     #[serde(default = "defaults::characteristic_length_m")]
     pub characteristic_length_m: f64,
-    /// Nominal force magnitude K of the force-controlled action (N, default: 15, > 0).
+    /// Nominal force magnitude K of the force-controlled action (N, default: 15, > 0, at most
+    /// 10⁴).
     #[serde(default = "defaults::force_magnitude_n")]
     pub force_magnitude_n: f64,
     /// A feature pair is an active contact while its gap is at most this (m, default: 0.001,
@@ -44,6 +53,14 @@ pub struct Task {
     /// default: absent).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub expected_final_world_from_object: Option<Pose2>,
+    /// How far from `expected_final_world_from_object` the object may end for the run to
+    /// count as a success (m, default: 0.005, > 0): `sg launch` judges it on the simulator's
+    /// ground truth (on a robot, on the estimate).
+    #[serde(default = "default_final_position_tolerance_m")]
+    pub final_position_tolerance_m: f64,
+    /// The same for the object's angle (rad, default: 0.05 ≈ 2.9°, > 0).
+    #[serde(default = "default_final_angle_tolerance_rad")]
+    pub final_angle_tolerance_rad: f64,
     /// The object: convex counter-clockwise polygon, mass, centre of mass and the initial pose
     /// `initial_world_from_object` (required; the schema of `sg_config::Object`).
     pub object: Object,
@@ -119,29 +136,24 @@ mod defaults {
     }
 }
 
-fn finite(field: &str, value: f64) -> Result<(), Invalid> {
-    if value.is_finite() {
+/// Checks the characteristic length against the one range every input carrying an `L` is held
+/// to ([`sg_geometry::is_sane_characteristic_length`]).
+fn characteristic_length(field: &str, length_m: f64) -> Result<(), Invalid> {
+    check::finite(field, length_m)?;
+    if is_sane_characteristic_length(length_m) {
         Ok(())
     } else {
-        Err(Invalid::new(field, value, "must be a finite number"))
-    }
-}
-
-fn positive(field: &str, value: f64) -> Result<(), Invalid> {
-    finite(field, value)?;
-    if value > 0.0 {
-        Ok(())
-    } else {
-        Err(Invalid::new(field, value, "must be greater than zero"))
-    }
-}
-
-fn non_negative(field: &str, value: f64) -> Result<(), Invalid> {
-    finite(field, value)?;
-    if value >= 0.0 {
-        Ok(())
-    } else {
-        Err(Invalid::new(field, value, "must not be negative"))
+        Err(Invalid::new(
+            field,
+            compact(length_m),
+            format!(
+                "must be between {} and {} m (the size of the object: torques are divided and \
+                 angular rates multiplied by it, and far outside this range the planner's cones \
+                 and margins lose every digit)",
+                compact(MIN_CHARACTERISTIC_LENGTH_M),
+                compact(MAX_CHARACTERISTIC_LENGTH_M)
+            ),
+        ))
     }
 }
 
@@ -156,12 +168,15 @@ impl Task {
         parse(Path::new(IN_MEMORY_PATH), text)
     }
 
-    /// Checks every rule: all numbers finite; L, K, the contact tolerance, replanning periods
-    /// and timeouts positive, the penetration allowance ≥ 0; the geometry as a simulator world
-    /// checks it (convex counter-clockwise polygon with its centre of mass inside, segments
-    /// and palm not degenerate, μ ≥ 0, radius ≥ 0); at least one environment segment and one
-    /// stage; stage names non-empty and unique; every goal with at least one row and no
-    /// contradiction; end conditions with a usable target.
+    /// Checks every rule: all numbers finite; L within `sg_geometry`'s range (1 mm to 10 m);
+    /// K, the contact tolerance, replanning periods and timeouts positive, K at most 10⁴ N, the
+    /// penetration allowance ≥ 0; the geometry as a simulator world file checks it (convex
+    /// counter-clockwise polygon with its centre of mass inside, at least one environment
+    /// segment, segments and palm not degenerate, and the sane ranges of
+    /// `sg_geometry::bounds`: coordinates within ±10 m, μ from 0 to 10, radius and palm at most
+    /// 1 m, mass at most 1000 kg); at least one stage; stage names non-empty and unique; every
+    /// goal with at least one row, no contradiction and sane speeds (at most 10 m/s and
+    /// 100 rad/s); end conditions with a usable target.
     ///
     /// # Errors
     ///
@@ -173,15 +188,26 @@ impl Task {
     }
 
     fn check(&self) -> Result<(), Invalid> {
-        positive("characteristic_length_m", self.characteristic_length_m)?;
-        positive("force_magnitude_n", self.force_magnitude_n)?;
-        positive("contact_tolerance_m", self.contact_tolerance_m)?;
-        non_negative("max_penetration_m", self.max_penetration_m)?;
+        characteristic_length("characteristic_length_m", self.characteristic_length_m)?;
+        check::positive("force_magnitude_n", self.force_magnitude_n)?;
+        check::at_most(
+            "force_magnitude_n",
+            self.force_magnitude_n,
+            MAX_FORCE_MAGNITUDE_N,
+            "the largest sane force magnitude",
+        )?;
+        check::positive("contact_tolerance_m", self.contact_tolerance_m)?;
+        check::non_negative("max_penetration_m", self.max_penetration_m)?;
+        check::positive(
+            "final_position_tolerance_m",
+            self.final_position_tolerance_m,
+        )?;
+        check::positive("final_angle_tolerance_rad", self.final_angle_tolerance_rad)?;
         if let Some(p) = &self.expected_final_world_from_object {
             let field = "expected_final_world_from_object";
-            finite(&format!("{field}.x_m"), p.x_m)?;
-            finite(&format!("{field}.y_m"), p.y_m)?;
-            finite(&format!("{field}.theta_rad"), p.theta_rad)?;
+            check::coordinate(&format!("{field}.x_m"), p.x_m)?;
+            check::coordinate(&format!("{field}.y_m"), p.y_m)?;
+            check::finite(&format!("{field}.theta_rad"), p.theta_rad)?;
         }
         self.check_geometry()?;
         if self.stages.is_empty() {
@@ -208,32 +234,18 @@ impl Task {
                 ));
             }
             stage.goal.validate(&format!("{prefix}.goal"))?;
-            positive(&format!("{prefix}.replan_period_s"), stage.replan_period_s)?;
+            check::positive(&format!("{prefix}.replan_period_s"), stage.replan_period_s)?;
             stage.end.validate(&format!("{prefix}.end"))?;
-            positive(&format!("{prefix}.timeout_s"), stage.timeout_s)?;
+            check::positive(&format!("{prefix}.timeout_s"), stage.timeout_s)?;
         }
         Ok(())
     }
 
     /// The geometry checks, done by the simulator world's own validation (same sections, same
-    /// dotted paths, one set of rules for what the simulator and the planner believe).
+    /// dotted paths, one set of rules for what the simulator and the planner believe, the sane
+    /// physical ranges and the environment a shared grasp needs included).
     fn check_geometry(&self) -> Result<(), Invalid> {
-        if self.environment.is_empty() {
-            return Err(Invalid::new(
-                "environment",
-                "[]",
-                "a shared grasp needs at least one environment segment",
-            ));
-        }
-        let probe = self.as_sim_world();
-        probe.validate().map_err(|e| match e {
-            sg_config::ConfigError::Invalid {
-                field,
-                value,
-                reason,
-            } => Invalid::new(field, value, reason),
-            other => Invalid::new(".", "", other.to_string()),
-        })
+        Ok(self.as_sim_world().validate_shared_grasp()?)
     }
 
     /// A simulator world with this task's object, environment, friction and hand shape and
@@ -282,6 +294,14 @@ impl Task {
     pub fn expected_final_world_from_object(&self) -> Option<sg_geometry::Pose2> {
         self.expected_final_world_from_object.as_ref().map(to_pose)
     }
+}
+
+fn default_final_position_tolerance_m() -> f64 {
+    0.005
+}
+
+fn default_final_angle_tolerance_rad() -> f64 {
+    0.05
 }
 
 /// A config pose as a geometry pose.

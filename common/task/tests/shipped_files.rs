@@ -5,7 +5,7 @@ use std::path::{Path, PathBuf};
 
 use sg_geometry::{Pose2, Vector2};
 use sg_mechanics::{Scene, SceneFile};
-use sg_task::{Goal, Stage, Task, build_scene, load_task};
+use sg_task::{Goal, Stage, Task, build_scene, check_world_matches_task, load_task};
 
 fn config() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../../config")
@@ -129,13 +129,36 @@ fn tasks_describe_the_bodies_of_their_worlds() {
         ("cube-flip.toml", "cube-palm.toml"),
     ] {
         let t = task(task_name);
-        let w = sg_config::load_sim_world(config().join("worlds").join(world))
-            .unwrap_or_else(|e| panic!("{world}: {e}"));
+        let world_path = config().join("worlds").join(world);
+        let w = sg_config::load_sim_world(&world_path).unwrap_or_else(|e| panic!("{world}: {e}"));
         assert_eq!(t.object, w.object, "{task_name} vs {world}");
         assert_eq!(t.environment, w.environment, "{task_name} vs {world}");
         assert_eq!(t.friction, w.friction, "{task_name} vs {world}");
         assert_eq!(t.hand.shape, w.hand.shape, "{task_name} vs {world}");
+        let task_path = config().join("tasks").join(task_name);
+        check_world_matches_task(&t, &task_path, &w, &world_path).unwrap_or_else(|e| panic!("{e}"));
     }
+}
+
+#[test]
+fn every_shipped_setup_names_a_task_and_world_that_match() {
+    let mut checked = 0;
+    for entry in std::fs::read_dir(config()).expect("config/") {
+        let path = entry.expect("entry").path();
+        if path.extension().is_none_or(|e| e != "toml") {
+            continue;
+        }
+        let setup = sg_config::load_robot_setup(&path).unwrap_or_else(|e| panic!("{e}"));
+        let Some(world) = setup.load_world().unwrap_or_else(|e| panic!("{e}")) else {
+            continue;
+        };
+        let task = load_task(&setup.process.task_file).unwrap_or_else(|e| panic!("{e}"));
+        let world_path = setup.process.world_file.as_deref().expect("a sim setup");
+        check_world_matches_task(&task, &setup.process.task_file, &world, world_path)
+            .unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+        checked += 1;
+    }
+    assert!(checked >= 4, "{checked} simulator setups");
 }
 
 #[test]

@@ -254,7 +254,8 @@ fn seconds(name: &str, value: f64) -> Result<std::time::Duration, String> {
         Ok(std::time::Duration::from_secs_f64(value))
     } else {
         Err(format!(
-            "--{name} must be a positive number of seconds, got {value}"
+            "--{name} must be a positive number of seconds, got {}",
+            sg_geometry::compact(value)
         ))
     }
 }
@@ -274,7 +275,10 @@ fn run_action(command: ActionCommand) -> Result<String, String> {
     if let Some(hz) = repeat_hz
         && !(hz.is_finite() && hz > 0.0)
     {
-        return Err(format!("--repeat-hz must be positive, got {hz}"));
+        return Err(format!(
+            "--repeat-hz must be positive, got {}",
+            sg_geometry::compact(hz)
+        ));
     }
     let spec = sg_launcher::action::load_action(
         &action,

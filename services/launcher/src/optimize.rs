@@ -50,9 +50,14 @@ pub enum OptimizeCliError {
     /// A parameter name.
     #[error("--param: {0}")]
     Parameter(#[from] ParameterError),
-    /// Algorithm 2 itself.
-    #[error("{0}")]
-    Optimize(#[from] OptimizeError),
+    /// Algorithm 2 itself, on the scene file `path`.
+    #[error("{}: {source}", path.display())]
+    Optimize {
+        /// The scene file.
+        path: PathBuf,
+        /// What failed.
+        source: OptimizeError,
+    },
     /// Writing the picture.
     #[error("{}: {message}", path.display())]
     Svg {
@@ -183,7 +188,10 @@ pub fn run(scene_path: &Path, request: &OptimizeRequest) -> Result<String, Optim
         }),
         ..OptimizeSettings::authors(mode.clone(), params.clone())
     };
-    let result = optimize(&scene, &settings)?;
+    let result = optimize(&scene, &settings).map_err(|source| OptimizeCliError::Optimize {
+        path: scene_path.to_owned(),
+        source,
+    })?;
     let report = OptimizeReport::new(&scene.name, &mode, request, &params, &result);
     if let Some(path) = &request.svg {
         let svg_error = |message: String| OptimizeCliError::Svg {

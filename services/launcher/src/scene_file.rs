@@ -17,14 +17,33 @@ pub enum SceneFileError {
         /// The I/O error.
         source: std::io::Error,
     },
-    /// The file was read but is not a valid scene.
-    #[error("{}: {source}", path.display())]
+    /// The file was read but is not a valid scene. A parse error reads like a compiler's,
+    /// `FILE:LINE:COLUMN: field: message`; a broken rule `FILE: field: message`.
+    #[error("{}", located(path, source))]
     Invalid {
         /// The file.
         path: PathBuf,
         /// What is wrong.
         source: SceneError,
     },
+}
+
+/// `path` in front of `source`, joined to a parse error's position as `FILE:LINE:COLUMN:`.
+fn located(path: &Path, source: &SceneError) -> String {
+    match source {
+        SceneError::Parse {
+            path: field,
+            line,
+            column,
+            message,
+        } => {
+            let field = field
+                .as_ref()
+                .map_or_else(String::new, |f| format!("{f}: "));
+            format!("{}:{line}:{column}: {field}{message}", path.display())
+        }
+        other => format!("{}: {other}", path.display()),
+    }
 }
 
 /// Reads and validates a scene file.

@@ -283,7 +283,11 @@ fn invalid_json_is_one_line_error() {
         "{\"name\": \"cube\",\n  \"env_contacts\": [\n",
     );
     let line = assert_modes_fails(file.path(), &["EOF while parsing"]);
-    assert!(line.contains("line 3"), "{line:?} gives the position");
+    let located = format!("{}:3:", file.path().display());
+    assert!(
+        line.contains(&located),
+        "{line:?} gives the position as FILE:LINE:COLUMN"
+    );
 }
 
 #[test]

@@ -123,6 +123,20 @@ fn bad_input_is_one_line_and_a_failure() {
         assert_eq!(err.lines().count(), 1, "{err}");
         assert!(err.starts_with("error: ") && err.contains(needle), "{err}");
     }
+    // An error of Algorithm 2 itself names the scene file.
+    let out = sg(&[
+        "optimize",
+        "config/scenes/finger_block_llf.json",
+        "--param",
+        "hand0.mu",
+        "--mode",
+        "llf",
+    ]);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.starts_with("error: config/scenes/finger_block_llf.json: "),
+        "{err}"
+    );
 }
 
 #[test]

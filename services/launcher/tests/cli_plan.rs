@@ -654,3 +654,168 @@ fn zero_normal_is_one_line_error() {
     let text = file.0.to_str().expect("temp paths are UTF-8");
     assert_plan_fails(&[text], &[text, "env_contacts[0].n", "zero length"]);
 }
+
+// ---------------------------------------------------------------- errors that name what is wrong
+
+/// P1 with `edit` applied, written to a temp file.
+fn edited_p1(tag: &str, edit: impl FnOnce(&mut Value)) -> TempFile {
+    let source = std::fs::read_to_string(Path::new(WORKSPACE).join(P1)).expect("P1 is readable");
+    let mut scene: Value = serde_json::from_str(&source).expect("P1 is JSON");
+    edit(&mut scene);
+    let file = TempFile(temp_path(tag));
+    std::fs::write(&file.0, serde_json::to_string_pretty(&scene).expect("JSON"))
+        .expect("the temp file is written");
+    file
+}
+
+/// The length of the longest run of digits in `text`: a number echoed in full is hundreds.
+fn longest_digit_run(text: &str) -> usize {
+    text.split(|c: char| !c.is_ascii_digit())
+        .map(str::len)
+        .max()
+        .unwrap_or(0)
+}
+
+#[test]
+fn a_goal_of_1e308_is_refused_naming_the_field_not_planned_ok() {
+    let file = edited_p1("huge_b", |s| s["goal"]["b"] = serde_json::json!([1e308]));
+    let text = file.0.to_str().expect("temp paths are UTF-8");
+    let line = assert_plan_fails(
+        &[text],
+        &[
+            &format!("{text}: goal.b[0]: 1e308 asks for more than any motion"),
+            "|V| ≤ 1000",
+        ],
+    );
+    assert!(longest_digit_run(&line) < 20, "{line}");
+}
+
+#[test]
+fn an_out_of_range_characteristic_length_is_refused_naming_the_field() {
+    let file = edited_p1("tiny_l", |s| {
+        s["characteristic_length"] = serde_json::json!(5e-324)
+    });
+    let text = file.0.to_str().expect("temp paths are UTF-8");
+    assert_plan_fails(
+        &[text],
+        &[&format!(
+            "{text}: characteristic_length: 5e-324 is outside 0.001 to 10 m, the sane range"
+        )],
+    );
+}
+
+#[test]
+fn positions_and_friction_out_of_range_are_refused_naming_the_field() {
+    let file = edited_p1("far", |s| s["hand_pose"]["p"][1] = serde_json::json!(1e308));
+    let text = file.0.to_str().expect("temp paths are UTF-8");
+    assert_plan_fails(
+        &[text],
+        &[&format!(
+            "{text}: hand_pose.p[1]: 1e308 is outside ±10 m, the workspace bound"
+        )],
+    );
+    let file = edited_p1("sticky", |s| {
+        s["env_contacts"][1]["mu"] = serde_json::json!(1e6)
+    });
+    let text = file.0.to_str().expect("temp paths are UTF-8");
+    assert_plan_fails(&[text], &["env_contacts[1].mu: 1000000 is above 10"]);
+}
+
+#[test]
+fn json_syntax_errors_give_file_line_and_column() {
+    let file = TempFile(temp_path("key"));
+    std::fs::write(&file.0, "{\n  \"name\": \"x\",\n  5: 1\n}\n").expect("written");
+    let text = file.0.to_str().expect("temp paths are UTF-8");
+    let line = assert_plan_fails(&[text], &[&format!("{text}:3:3: key must be a string")]);
+    assert!(!line.contains("?:"), "no unknown path: {line}");
+    // A type error gives the position and the field.
+    let file = edited_p1("type", |s| {
+        s["env_contacts"][0]["mu"] = serde_json::json!("high")
+    });
+    let text = file.0.to_str().expect("temp paths are UTF-8");
+    let line = assert_plan_fails(
+        &[text],
+        &["env_contacts[0].mu: invalid type: string \"high\""],
+    );
+    assert!(line.starts_with(&format!("error: {text}:")), "{line}");
+}
+
+/// Every number of a report entry that must be finite, as `(path, value)`; `phi_c` may be
+/// null (Φ_c = ∞: no competitors).
+fn nulls_in(entry: &Value, path: &str, out: &mut Vec<String>) {
+    match entry {
+        Value::Null => out.push(path.to_owned()),
+        Value::Array(items) => {
+            for (i, item) in items.iter().enumerate() {
+                nulls_in(item, &format!("{path}[{i}]"), out);
+            }
+        }
+        Value::Object(map) => {
+            for (key, item) in map {
+                if key != "phi_c" {
+                    nulls_in(item, &format!("{path}.{key}"), out);
+                }
+            }
+        }
+        _ => {}
+    }
+}
+
+#[test]
+fn no_ok_plan_of_a_mutated_scene_has_a_non_finite_number() {
+    let source = std::fs::read_to_string(Path::new(WORKSPACE).join(P1)).expect("P1 is readable");
+    let scene: Value = serde_json::from_str(&source).expect("P1 is JSON");
+    // JSON pointers to every kind of number of the scene.
+    let mut fields: Vec<String> = Vec::new();
+    for list in ["env_contacts", "hand_contacts"] {
+        for i in 0..2 {
+            fields.push(format!("/{list}/{i}/p/0"));
+            fields.push(format!("/{list}/{i}/p/1"));
+            fields.push(format!("/{list}/{i}/mu"));
+        }
+    }
+    for field in [
+        "/hand_pose/theta",
+        "/goal/b/0",
+        "/goal/G/0/2",
+        "/force_magnitude",
+    ] {
+        fields.push(field.to_owned());
+    }
+    let mut refused = 0;
+    for field in &fields {
+        for x in [1e308, -1e308, 1e154, 5e-324] {
+            let mut mutated = scene.clone();
+            *mutated.pointer_mut(field).expect("a number of P1") = x.into();
+            let file = TempFile(temp_path("mutated"));
+            std::fs::write(&file.0, mutated.to_string()).expect("written");
+            let text = file.0.to_str().expect("temp paths are UTF-8");
+            let out = sg(&["plan", text]);
+            let what = format!("{field} = {x:e}");
+            let stderr = String::from_utf8_lossy(&out.stderr);
+            assert!(!stderr.contains("panicked"), "{what}: {stderr}");
+            if !out.status.success() {
+                refused += 1;
+                assert!(
+                    stderr.starts_with(&format!("error: {text}: ")),
+                    "{what}: {stderr}"
+                );
+                assert!(longest_digit_run(&stderr) < 20, "{what}: {stderr}");
+                continue;
+            }
+            let report: Value = serde_json::from_slice(&out.stdout).expect("JSON");
+            let mut nulls = Vec::new();
+            if report["status"] == "ok" {
+                nulls_in(&report["selected"], "selected", &mut nulls);
+            }
+            for entry in solutions(&report)
+                .iter()
+                .filter(|e| e["status"] == "solved")
+            {
+                nulls_in(entry, "solution", &mut nulls);
+            }
+            assert!(nulls.is_empty(), "{what}: non-finite numbers at {nulls:?}");
+        }
+    }
+    assert!(refused > 20, "only {refused} mutated scenes were refused");
+}
