@@ -12,12 +12,14 @@
 //! - [`process`]: what every service binary shares: the `--iceoryx2-prefix` flag
 //!   ([`IpcFlags`]), the start sequence (context, dead-node cleanup, shutdown flag) and the
 //!   error line of `main`.
+//! - [`logging`]: the stderr subscriber of `tracing` events every binary installs.
 //! - [`testing`]: an isolated prefix per test, with removal of its files in `/dev/shm`.
 //!
 //! The crate knows nothing of the payloads (that is `sg-msgs`) or of the mechanics.
 
 pub mod clock;
 pub mod context;
+pub mod logging;
 pub mod process;
 pub mod shutdown;
 pub mod stats;

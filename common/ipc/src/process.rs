@@ -14,6 +14,10 @@ pub struct IpcFlags {
     /// `process.iceoryx2_prefix`, then iceoryx2's default).
     #[arg(long, value_name = "P")]
     pub iceoryx2_prefix: Option<String>,
+    /// Stop (as on Ctrl-C) as soon as this process is no longer a child of PID: `sg launch`
+    /// passes its own pid, so its children stop when it dies, even by SIGKILL.
+    #[arg(long, value_name = "PID")]
+    pub supervisor_pid: Option<u32>,
 }
 
 /// A started process: its iceoryx2 context, what the dead-node sweep did, the shutdown flag.
@@ -40,7 +44,7 @@ impl IpcFlags {
 
     /// The start of a service process: [`Self::context`], then
     /// [`IpcContext::cleanup_dead_nodes`] (a restarted process finds its ports free), then
-    /// [`Shutdown::install`].
+    /// [`Shutdown::install`], watching the supervisor when `--supervisor-pid` is given.
     ///
     /// # Errors
     ///
@@ -49,6 +53,9 @@ impl IpcFlags {
         let context = self.context(setup_prefix)?;
         let cleanup = context.cleanup_dead_nodes();
         let shutdown = Shutdown::install()?;
+        if let Some(pid) = self.supervisor_pid {
+            shutdown.watch_parent(pid)?;
+        }
         Ok(Started {
             context,
             cleanup,
@@ -63,7 +70,7 @@ pub fn exit_code(name: &str, result: Result<(), Box<dyn Error>>) -> ExitCode {
     match result {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
-            eprintln!("{}", error_line(name, e.as_ref()));
+            crate::say!("{}", error_line(name, e.as_ref()));
             ExitCode::FAILURE
         }
     }
@@ -109,8 +116,10 @@ mod tests {
     #[test]
     fn the_prefix_flag_parses() {
         use clap::Parser as _;
-        let cli = Cli::try_parse_from(["x", "--iceoryx2-prefix", "p_"]).expect("parses");
+        let cli = Cli::try_parse_from(["x", "--iceoryx2-prefix", "p_", "--supervisor-pid", "42"])
+            .expect("parses");
         assert_eq!(cli.ipc.iceoryx2_prefix.as_deref(), Some("p_"));
+        assert_eq!(cli.ipc.supervisor_pid, Some(42));
         let cli = Cli::try_parse_from(["x"]).expect("parses");
         assert_eq!(cli.ipc, IpcFlags::default());
         let ctx = IpcFlags::default()

@@ -118,6 +118,18 @@ pub enum MsgError {
         /// Field name.
         field: &'static str,
     },
+    /// A number outside its sane range.
+    #[error("{field} = {} is outside [{min}, {max}]", Compact(*value))]
+    OutOfRange {
+        /// Field name.
+        field: &'static str,
+        /// The value found.
+        value: f64,
+        /// Smallest accepted value.
+        min: f64,
+        /// Largest accepted value.
+        max: f64,
+    },
     /// Statistics are not ordered `p50 <= p99 <= max`.
     #[error("{field}: p50 <= p99 <= max does not hold")]
     StatsNotOrdered {
@@ -135,4 +147,19 @@ pub enum MsgError {
         /// The code in the field.
         code: u8,
     },
+}
+
+/// A number for a message: plain for ordinary magnitudes, in exponent notation for huge or
+/// tiny ones (1e308 would otherwise print as 309 digits).
+struct Compact(f64);
+
+impl std::fmt::Display for Compact {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let magnitude = self.0.abs();
+        if self.0 == 0.0 || !self.0.is_finite() || (1e-4..1e6).contains(&magnitude) {
+            write!(f, "{}", self.0)
+        } else {
+            write!(f, "{:e}", self.0)
+        }
+    }
 }

@@ -54,6 +54,26 @@ crate::code_enum! {
         Workspace = 9,
         /// A sequence number went backwards (a restarted or misbehaving publisher).
         SequenceRegression = 10,
+        /// No valid action arrived for longer than the hold grace (`executor.hold_grace_s`,
+        /// then the force ramp): the planner is gone.
+        HoldTimeout = 11,
+    }
+}
+
+/// Slots of [`ExecutorStatus::fault_counts`]: index = [`FaultCode`] code (slot 0 unused),
+/// room for codes added later without a layout change.
+pub const FAULT_COUNT_SLOTS: usize = 16;
+
+crate::code_enum! {
+    /// What the executor does while a fault is latched ([`ExecutorStatus::fault_reaction`]).
+    /// 0 is not a code.
+    pub enum FaultReaction {
+        /// Holds position at the measured pose (every fault but a wrench over its limit, and
+        /// after the relief).
+        HoldPosition = 1,
+        /// Relieves a wrench over its limit: moves compliant toward zero wrench at bounded
+        /// speed until every component is well below its limit, then holds position.
+        Relieve = 2,
     }
 }
 
@@ -70,6 +90,9 @@ crate::code_enum! {
         DriverIdle = 4,
         /// Shutdown was requested (Ctrl-C): holding before exit.
         ShuttingDown = 5,
+        /// The newest `ArmState` or `FtSample` is stale but the gap is shorter than
+        /// `timeouts.input_gap_hold_s`: holding position until inputs are fresh again.
+        InputGap = 6,
     }
 }
 
@@ -159,7 +182,7 @@ impl ArmCommand {
 /// [`ArmCommand`] send.
 #[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend)]
 #[repr(C)]
-#[type_name("sg.ExecutorStatus.v2")]
+#[type_name("sg.ExecutorStatus.v3")]
 pub struct ExecutorStatus {
     /// Publisher sequence number, +1 per sample.
     pub seq: u64,
@@ -181,16 +204,21 @@ pub struct ExecutorStatus {
     pub latency_p99_ns: u64,
     /// Largest state-to-command latency in the window, nanoseconds.
     pub latency_max_ns: u64,
-    /// Actions rejected by `validate()` since start.
+    /// Actions rejected since start (failed `validate()`, stamped in the future, over a limit).
     pub rejected_action_count: u64,
     /// `seq` of the action in use (0 when none).
     pub action_seq: u64,
+    /// Faults latched since start, per code: `fault_counts[code]` (slot 0 unused). Every
+    /// occurrence counts, also a fault latched again after a re-arm.
+    pub fault_counts: [u32; FAULT_COUNT_SLOTS],
     /// An [`ExecutorState`] code, read it with [`ExecutorStatus::state`].
     pub state: u8,
     /// The latched [`FaultCode`]; 0 exactly when `state` is not `Fault`.
     pub fault_code: u8,
     /// The [`HoldReason`]; 0 exactly when `state` is not `Holding`.
     pub hold_reason: u8,
+    /// The [`FaultReaction`] under way; 0 exactly when `state` is not `Fault`.
+    pub fault_reaction: u8,
 }
 
 impl ExecutorStatus {
@@ -207,6 +235,24 @@ impl ExecutorStatus {
     /// The hold reason, `None` when the code is 0.
     pub fn hold(&self) -> Result<Option<HoldReason>, MsgError> {
         optional_code("hold_reason", self.hold_reason)
+    }
+
+    /// The fault reaction under way, `None` when the code is 0.
+    pub fn reaction(&self) -> Result<Option<FaultReaction>, MsgError> {
+        optional_code("fault_reaction", self.fault_reaction)
+    }
+
+    /// How often `code` latched since the executor started.
+    pub fn fault_count(&self, code: FaultCode) -> u32 {
+        self.fault_counts
+            .get(usize::from(code.as_u8()))
+            .copied()
+            .unwrap_or(0)
+    }
+
+    /// Faults latched since start, all codes together.
+    pub fn total_fault_count(&self) -> u64 {
+        self.fault_counts.iter().map(|&c| u64::from(c)).sum()
     }
 
     /// Checks the state code, that `fault_code` is a valid code exactly in `Fault` and
@@ -226,6 +272,13 @@ impl ExecutorStatus {
                 field: "hold_reason",
                 state: self.state,
                 code: self.hold_reason,
+            });
+        }
+        if (state == ExecutorState::Fault) != self.reaction()?.is_some() {
+            return Err(MsgError::CodeStateMismatch {
+                field: "fault_reaction",
+                state: self.state,
+                code: self.fault_reaction,
             });
         }
         check::stats_ordered(

@@ -63,8 +63,8 @@ mod validate;
 pub use driver::{ArmState, DriverStatus, FtSample, FtStatus};
 pub use error::{MsgError, UnknownCode};
 pub use executor::{
-    ArmCommand, CommandKind, ExecutorRequest, ExecutorState, ExecutorStatus, FaultCode, HoldReason,
-    RequestKind,
+    ArmCommand, CommandKind, ExecutorRequest, ExecutorState, ExecutorStatus, FAULT_COUNT_SLOTS,
+    FaultCode, FaultReaction, HoldReason, RequestKind,
 };
 pub use mode::{MAX_MODE_LEN, ModeLetter};
 pub use planner::{HfvcAction, PlanStatus, PlannerStatus};

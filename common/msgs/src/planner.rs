@@ -17,7 +17,7 @@ use crate::{MsgError, validate as check};
 /// `eta_af` are zero.
 #[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend)]
 #[repr(C)]
-#[type_name("sg.HfvcAction.v2")]
+#[type_name("sg.HfvcAction.v3")]
 pub struct HfvcAction {
     /// Publisher sequence number, +1 per sample.
     pub seq: u64,
@@ -25,14 +25,21 @@ pub struct HfvcAction {
     pub stamp_ns: u64,
     /// `seq` of the [`crate::ObjectEstimate`] the plan started from.
     pub based_on_estimate_seq: u64,
+    /// That estimate's object pose in the task plane, `[x_m, y_m, theta_rad]`: what the plan
+    /// assumed, and where a restarted pose estimator resumes (the estimate's own topic loses
+    /// its last sample with the estimator's process; the planner's action outlives it).
+    pub estimate_object_pose_in_plane: [f64; 3],
+    /// That estimate's hand pose in the task plane, `[x_m, y_m, theta_rad]`.
+    pub estimate_hand_pose_in_plane: [f64; 3],
     /// Horizon: the action is valid until `stamp_ns + valid_for_ns`; afterwards the executor
     /// holds. Nanoseconds, > 0.
     pub valid_for_ns: u64,
     /// Stability margin Ψ = min(Φ_c, Φ_g) of the planned mode (dimensionless, ≥ 0: a sine or an
     /// angle in the scaled wrench space, as `sg plan` reports it).
     pub psi: f64,
-    /// The characteristic length `L` of the scaled coordinates (m, > 0): the planner's scene
-    /// `characteristic_length`.
+    /// The characteristic length `L` of the scaled coordinates (m, within
+    /// `sg_geometry::MIN_CHARACTERISTIC_LENGTH_M ..= MAX_CHARACTERISTIC_LENGTH_M`): the
+    /// planner's scene `characteristic_length`.
     pub characteristic_length_m: f64,
     /// `R_a`, row-major (`r_a[row][col]`); orthonormal for actions from our planner.
     pub r_a: [[f64; 3]; 3],
@@ -72,7 +79,7 @@ impl HfvcAction {
         self.eta_af.get(..usize::from(self.n_af)).unwrap_or(&[])
     }
 
-    /// Checks, in order: finite numbers; `characteristic_length_m > 0`; `n_af + n_av = 3` with `n_av` in `1..=2`; mode;
+    /// Checks, in order: finite numbers; `characteristic_length_m` within the sane range; `n_af + n_av = 3` with `n_av` in `1..=2`; mode;
     /// `R_a` invertible then orthonormal; `w_av ≥ 0`; unused entries zero; `psi ≥ 0`;
     /// `valid_for_ns > 0`.
     pub fn validate(&self) -> Result<(), MsgError> {
@@ -81,9 +88,20 @@ impl HfvcAction {
         check::finite_matrix("r_a", &self.r_a)?;
         check::finite("w_av", &self.w_av)?;
         check::finite("eta_af", &self.eta_af)?;
-        if self.characteristic_length_m <= 0.0 {
-            return Err(MsgError::NotPositive {
+        check::finite(
+            "estimate_object_pose_in_plane",
+            &self.estimate_object_pose_in_plane,
+        )?;
+        check::finite(
+            "estimate_hand_pose_in_plane",
+            &self.estimate_hand_pose_in_plane,
+        )?;
+        if !sg_geometry::is_sane_characteristic_length(self.characteristic_length_m) {
+            return Err(MsgError::OutOfRange {
                 field: "characteristic_length_m",
+                value: self.characteristic_length_m,
+                min: sg_geometry::MIN_CHARACTERISTIC_LENGTH_M,
+                max: sg_geometry::MAX_CHARACTERISTIC_LENGTH_M,
             });
         }
         if u16::from(self.n_af) + u16::from(self.n_av) != 3 {

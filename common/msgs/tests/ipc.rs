@@ -121,8 +121,8 @@ fn every_topic_has_its_type_name_and_latest_value_qos() {
     assert_service::<FtSample>(&node, "sg.FtSample.v1");
     assert_service::<ArmCommand>(&node, "sg.ArmCommand.v1");
     assert_service::<ObjectEstimate>(&node, "sg.ObjectEstimate.v1");
-    assert_service::<HfvcAction>(&node, "sg.HfvcAction.v2");
-    assert_service::<ExecutorStatus>(&node, "sg.ExecutorStatus.v2");
+    assert_service::<HfvcAction>(&node, "sg.HfvcAction.v3");
+    assert_service::<ExecutorStatus>(&node, "sg.ExecutorStatus.v3");
     assert_service::<ExecutorRequest>(&node, "sg.ExecutorRequest.v1");
     assert_service::<SimTruth>(&node, "sg.SimTruth.v1");
     assert_service::<PlannerStatus>(&node, "sg.PlannerStatus.v1");
@@ -166,8 +166,8 @@ fn payload_sizes_are_pinned() {
     assert_eq!(size_of::<FtSample>(), 80);
     assert_eq!(size_of::<ArmCommand>(), 88);
     assert_eq!(size_of::<ObjectEstimate>(), 88);
-    assert_eq!(size_of::<HfvcAction>(), 192);
-    assert_eq!(size_of::<ExecutorStatus>(), 104);
+    assert_eq!(size_of::<HfvcAction>(), 240);
+    assert_eq!(size_of::<ExecutorStatus>(), 168);
     assert_eq!(size_of::<ExecutorRequest>(), 24);
     assert_eq!(size_of::<SimTruth>(), 1272);
 }

@@ -5,9 +5,9 @@ mod common;
 
 use common::{arm_command, arm_state, executor_status, ft_sample, hfvc_action, object_estimate};
 use sg_msgs::{
-    CommandKind, ContactBody, DriverStatus, ExecutorRequest, ExecutorState, FaultCode, FtStatus,
-    HoldReason, MAX_TRUTH_CONTACTS, ModeLetter, MsgError, ObjectFeature, RequestKind, SimTruth,
-    SolverStatus, TruthContact, UnknownCode, mode,
+    CommandKind, ContactBody, DriverStatus, ExecutorRequest, ExecutorState, FaultCode,
+    FaultReaction, FtStatus, HoldReason, MAX_TRUTH_CONTACTS, ModeLetter, MsgError, ObjectFeature,
+    RequestKind, SimTruth, SolverStatus, TruthContact, UnknownCode, mode,
 };
 
 #[test]
@@ -488,8 +488,18 @@ fn status_fault_code_iff_fault() {
         })
     );
     m.fault_code = FaultCode::WrenchLimit.as_u8();
-    m.validate().expect("fault with a code");
+    assert_eq!(
+        m.validate(),
+        Err(MsgError::CodeStateMismatch {
+            field: "fault_reaction",
+            state: 4,
+            code: 0
+        })
+    );
+    m.fault_reaction = FaultReaction::Relieve.as_u8();
+    m.validate().expect("fault with a code and a reaction");
     assert_eq!(m.fault(), Ok(Some(FaultCode::WrenchLimit)));
+    assert_eq!(m.reaction(), Ok(Some(FaultReaction::Relieve)));
     m.fault_code = 200;
     assert_eq!(
         m.validate(),
@@ -537,15 +547,45 @@ fn status_hold_reason_iff_holding() {
 }
 
 #[test]
-fn action_needs_a_positive_characteristic_length() {
-    let mut a = hfvc_action();
-    a.characteristic_length_m = 0.0;
-    assert_eq!(
-        a.validate(),
-        Err(MsgError::NotPositive {
-            field: "characteristic_length_m"
-        })
+fn status_counts_faults_per_code() {
+    let mut m = executor_status();
+    m.fault_counts[usize::from(FaultCode::WrenchLimit.as_u8())] = 2;
+    m.fault_counts[usize::from(FaultCode::HoldTimeout.as_u8())] = 1;
+    assert_eq!(m.fault_count(FaultCode::WrenchLimit), 2);
+    assert_eq!(m.fault_count(FaultCode::StaleArmState), 0);
+    assert_eq!(m.total_fault_count(), 3);
+    // Every code has its slot.
+    assert!(
+        FaultCode::ALL
+            .iter()
+            .all(|c| usize::from(c.as_u8()) < sg_msgs::FAULT_COUNT_SLOTS)
     );
+}
+
+#[test]
+fn action_needs_a_sane_characteristic_length() {
+    let mut a = hfvc_action();
+    for bad in [0.0, -0.15, 5e-324, 1e-300, 1e300, 10.5] {
+        a.characteristic_length_m = bad;
+        assert!(
+            matches!(
+                a.validate(),
+                Err(MsgError::OutOfRange {
+                    field: "characteristic_length_m",
+                    ..
+                })
+            ),
+            "L = {bad:e}"
+        );
+    }
+    a.characteristic_length_m = 1e300;
+    let message = a.validate().expect_err("too long").to_string();
+    assert_eq!(
+        message,
+        "characteristic_length_m = 1e300 is outside [0.001, 10]"
+    );
+    a.characteristic_length_m = 0.001;
+    a.validate().expect("1 mm is the shortest sane L");
     a.characteristic_length_m = f64::NAN;
     assert!(matches!(
         a.validate(),

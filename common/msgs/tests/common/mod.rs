@@ -65,6 +65,8 @@ pub fn hfvc_action() -> HfvcAction {
         seq: 11,
         stamp_ns: 1_003_000,
         based_on_estimate_seq: 10,
+        estimate_object_pose_in_plane: [0.1, 0.05, 0.3],
+        estimate_hand_pose_in_plane: [0.12, 0.1, 0.3],
         valid_for_ns: 50_000_000,
         psi: 0.108_185,
         characteristic_length_m: 0.15,
@@ -93,9 +95,11 @@ pub fn executor_status() -> ExecutorStatus {
         latency_max_ns: 300_000,
         rejected_action_count: 0,
         action_seq: 11,
+        fault_counts: [0; sg_msgs::FAULT_COUNT_SLOTS],
         state: ExecutorState::Running.as_u8(),
         fault_code: 0,
         hold_reason: 0,
+        fault_reaction: 0,
     }
 }
 
