@@ -3,7 +3,10 @@
 //! separate processes over iceoryx2, each test under its own `global.prefix`.
 //!
 //! This library is the harness: finding the workspace's binaries, spawning them with a prefix,
-//! waiting for their "ready" line, signalling and reaping them.
+//! waiting for their "ready" line, signalling and reaping them; [`fault`] injects faults into
+//! whole `sg launch` runs and checks the simulator's truth trace.
+
+pub mod fault;
 
 use std::io::{BufRead, BufReader};
 use std::path::{Path, PathBuf};

@@ -45,7 +45,7 @@ pub fn run(cli: &Cli) -> Result<RunSummary, Box<dyn std::error::Error>> {
     let started = cli.ipc.start(setup.process.iceoryx2_prefix.as_deref())?;
     let service = DriverService::start(&started.context, &setup)?;
     let ur = setup.ur_rtde.as_ref();
-    eprintln!(
+    sg_ipc::say!(
         "sg-arm-driver: ready (UR {} at {}, controller {}, {} Hz; Net F/T at {}; prefix {})",
         ur.map_or("?", |u| u.address.as_str()),
         ur.map_or(0, |u| u.rtde_port),
@@ -55,7 +55,7 @@ pub fn run(cli: &Cli) -> Result<RunSummary, Box<dyn std::error::Error>> {
         started.context.prefix().unwrap_or("(iceoryx2 default)"),
     );
     let summary = service.run(&started.shutdown)?;
-    eprintln!("sg-arm-driver: {}", describe(&summary));
+    sg_ipc::say!("sg-arm-driver: {}", describe(&summary));
     Ok(summary)
 }
 

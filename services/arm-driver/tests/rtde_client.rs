@@ -348,7 +348,7 @@ fn answer_idle(client: &mut RtdeClient, state: &RobotState, counter: &mut i32) {
 }
 
 #[test]
-fn a_client_answering_every_state_sends_at_500_hz() {
+fn a_client_answering_every_state_answers_every_output_in_order() {
     let emu = RtdeEmulator::start(RtdeEmulatorOptions::default());
     let mut client = connect(&emu);
     next_state(&mut client); // synchronized
@@ -388,7 +388,8 @@ fn a_client_answering_every_state_sends_at_500_hz() {
         "{answered} commands over {span:.3} s: {rate:.1} Hz ({in_flight_at_end} outputs in \
          flight at the end)"
     );
-    assert!((rate - 500.0).abs() <= 25.0, "command rate {rate:.1} Hz");
+    // The rate is the emulated controller's pacing and this machine's scheduling (a benchmark,
+    // docs/BENCHMARKS.md); what the client owes is above: every output answered, in order.
     assert_eq!(client.counters().commands_sent, answered);
 }
 

@@ -32,6 +32,8 @@ fn sff_action(setup: &RobotSetup) -> HfvcAction {
         seq: 0,
         stamp_ns: 0,
         based_on_estimate_seq: 0,
+        estimate_object_pose_in_plane: [0.0; 3],
+        estimate_hand_pose_in_plane: [0.0; 3],
         valid_for_ns: (setup.timeouts.action_valid_for_s * 1e9) as u64,
         psi: 0.26,
         characteristic_length_m: 0.15,

@@ -112,6 +112,14 @@ impl AxisFrame {
         }
     }
 
+    /// The scaled hand-frame wrench `R_fᵀ η` the force set-points `η = [η0, η1]` ask for
+    /// (`η1` ignored when `n_af = 1`): `[f_x, f_y, τ/L]`.
+    #[must_use]
+    pub fn wrench_of_force_set_points(&self, eta0: f64, eta1: f64) -> Vector3<f64> {
+        let (f0, f1) = self.force_rows();
+        f0 * eta0 + f1 * eta1
+    }
+
     /// `R_f·w`, entries past `n_af` zero.
     fn project_on_force_axes(&self, w: &Vector3<f64>) -> Vector2<f64> {
         let (f0, f1) = self.force_rows();

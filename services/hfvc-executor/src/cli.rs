@@ -9,7 +9,7 @@ use sg_ipc::IpcFlags;
 use crate::service::{ClockSource, ServiceOptions};
 
 /// The 500 Hz HFVC executor: answers every `ArmState` with one `ArmCommand`.
-#[derive(Debug, Clone, PartialEq, Eq, Parser)]
+#[derive(Debug, Clone, PartialEq, Parser)]
 #[command(name = "sg-hfvc-executor", version, about)]
 pub struct Cli {
     /// Robot setup file (`config/<setup>.toml`).
@@ -24,9 +24,14 @@ pub struct Cli {
     /// Armed at start (otherwise wait for an Arm request on sg/executor/request).
     #[arg(long)]
     pub arm: bool,
-    /// Answer no state until the first valid action has arrived.
+    /// Lockstep with the planner (simulation): answer no state until the first valid action
+    /// has arrived, nor, while the planner is planning, after the newest action expired (up to
+    /// --planner-wait-s of wall time per expired action).
     #[arg(long)]
     pub wait_for_action: bool,
+    /// With --wait-for-action: the longest wait for a fresh action once the newest expired (s).
+    #[arg(long, value_name = "S", default_value_t = 10.0, value_parser = positive_seconds)]
+    pub planner_wait_s: f64,
     /// Sleep between polls while no state comes, microseconds (0 spins).
     #[arg(long, value_name = "N", default_value_t = 100)]
     pub poll_interval_us: u64,
@@ -55,9 +60,24 @@ impl Cli {
             },
             arm_at_start: self.arm,
             wait_for_action: self.wait_for_action,
+            planner_wait: Duration::from_secs_f64(self.planner_wait_s),
             poll_interval: Duration::from_micros(self.poll_interval_us),
             max_ticks: self.max_ticks,
         }
+    }
+}
+
+/// A finite, positive number of seconds below a day.
+fn positive_seconds(text: &str) -> Result<f64, String> {
+    let value: f64 = text
+        .parse()
+        .map_err(|e| format!("not a number of seconds: {e}"))?;
+    if value.is_finite() && value > 0.0 && value <= 86_400.0 {
+        Ok(value)
+    } else {
+        Err(format!(
+            "must be a positive number of seconds up to a day, got {value}"
+        ))
     }
 }
 
@@ -83,6 +103,8 @@ mod tests {
             "0",
             "--max-ticks",
             "7",
+            "--planner-wait-s",
+            "2.5",
         ])
         .expect("parses");
         let o = cli.service_options();
@@ -91,6 +113,20 @@ mod tests {
         assert!(o.arm_at_start && o.wait_for_action);
         assert!(o.poll_interval.is_zero());
         assert_eq!(o.max_ticks, Some(7));
+        assert_eq!(o.planner_wait, Duration::from_millis(2500));
+        for bad in ["0", "-1", "nan", "x"] {
+            assert!(
+                Cli::try_parse_from([
+                    "sg-hfvc-executor",
+                    "--setup",
+                    "s.toml",
+                    "--planner-wait-s",
+                    bad
+                ])
+                .is_err(),
+                "{bad}"
+            );
+        }
         assert!(Cli::try_parse_from(["sg-hfvc-executor"]).is_err());
     }
 }

@@ -8,14 +8,34 @@
 //! Idle     not armed: Hold at the measured pose
 //! Running  armed, valid action: the admittance target (Servo)
 //! Holding  armed, no valid action:
-//!            ActionExpired   zero velocity on the velocity axes, the last action's force
-//!                            set-points ramped to zero over executor.hold_force_ramp_s,
-//!                            admittance still running (Servo)
+//!            ActionExpired   the grasp is kept: zero velocity on the velocity axes, the last
+//!                            action's force set-points on the force axes, admittance running
+//!                            (Servo), for executor.hold_grace_s; then the set-points ramp to
+//!                            zero over executor.hold_force_ramp_s and HoldTimeout latches
+//!            InputGap        an input is stale but younger than timeouts.input_gap_hold_s:
+//!                            Hold at the measured pose, admittance kept; resumes by itself
 //!            NoAction, ActionRejected, DriverIdle, ShuttingDown
 //!                            frozen: Hold at the measured pose, admittance state reset
-//! Fault    a check failed: latched, Hold at the measured pose (or the last valid one),
-//!          cleared only by arm() / disarm()
+//! Fault    a check failed: latched, cleared only by arm() / disarm(); the reaction
+//!          (FaultReaction) makes the arm safer:
+//!            Relieve         a wrench over its limit: compliant toward zero wrench (Servo, at
+//!                            executor.relief speeds) until every component is below
+//!                            relief.release_fraction of its limit
+//!            HoldPosition    Hold at the measured pose (or the last valid one)
 //! ```
+//!
+//! The reaction of every fault code (a wrench over the limit while another fault is latched is
+//! relieved too, whenever the inputs can be trusted):
+//!
+//! | fault code | reaction |
+//! |---|---|
+//! | `WrenchLimit` | Relieve, then HoldPosition |
+//! | `InvalidArmState`, `SequenceRegression` | HoldPosition at the last valid pose |
+//! | `InvalidFtSample`, `StaleFtSample`, `FtSensorStatus` | HoldPosition (no force is known, so none is relieved; the arm's position keeps the grasp) |
+//! | `StaleArmState` | HoldPosition at the last valid pose |
+//! | `DriverFault` | HoldPosition (the controller has stopped the arm) |
+//! | `IncrementLimit`, `Workspace` | HoldPosition (the unsafe target is never sent) |
+//! | `HoldTimeout` | HoldPosition (the forces have already ramped to zero) |
 //!
 //! Every check runs before anything is sent, and the only poses ever sent are a validated
 //! measurement or a target that passed the workspace and increment checks.
@@ -28,17 +48,18 @@
 )]
 
 use nalgebra::Isometry3;
-use sg_config::{Executor, RobotSetup};
+use sg_config::{Executor, RobotSetup, seconds_to_ns};
 use sg_geometry::{PlaneError, Pose2, TaskPlane, ToolPose};
 use sg_msgs::{
-    ArmCommand, ArmState, CommandKind, DriverStatus, ExecutorState, FaultCode, FtSample,
-    HfvcAction, HoldReason,
+    ArmCommand, ArmState, CommandKind, DriverStatus, ExecutorState, FAULT_COUNT_SLOTS, FaultCode,
+    FaultReaction, FtSample, HfvcAction, HoldReason,
 };
 
-use crate::action::{ActionContent, ActionIntake, ActionStatus};
+use crate::action::{ActionContent, ActionIntake, ActionStatus, Offered, SetPointLimits};
 use crate::admittance::{self, AxisState, SetPoints};
 use crate::gains::ScaledGains;
 use crate::planar::{self, PlanarMeasurement};
+use crate::relief::{Relief, WrenchLevel};
 use crate::safety::{self, SafetyLimits, SeqWatch};
 
 /// The inputs of one tick: the newest sample of each topic.
@@ -60,12 +81,16 @@ pub struct StatusReport {
     pub state: ExecutorState,
     /// The latched fault; `Some` exactly in `Fault`.
     pub fault: Option<FaultCode>,
+    /// What the executor does about the fault; `Some` exactly in `Fault`.
+    pub fault_reaction: Option<FaultReaction>,
     /// Why it holds; `Some` exactly in `Holding`.
     pub hold_reason: Option<HoldReason>,
     /// `seq` of the action in use (0 when none).
     pub action_seq: u64,
-    /// Actions rejected by `validate()` since start.
+    /// Actions rejected since start.
     pub rejected_action_count: u64,
+    /// Faults latched since start, per code (`fault_counts[code]`).
+    pub fault_counts: [u32; FAULT_COUNT_SLOTS],
 }
 
 /// What the law computed on a tick where it ran.
@@ -92,7 +117,7 @@ pub struct TickOutput {
     pub status: StatusReport,
     /// The fault latched by this very tick, if any.
     pub new_fault: Option<FaultCode>,
-    /// What the law computed, on ticks where it ran.
+    /// What the law (or the relief) computed, on ticks where it ran.
     pub law: Option<LawReport>,
 }
 
@@ -123,12 +148,37 @@ impl LawMemory {
     }
 }
 
-/// How a tick ends when nothing moves.
+/// How a tick ends when the arm holds position.
 #[derive(Debug, Clone, Copy)]
 enum Frozen {
     Idle,
-    Fault(FaultCode),
     Hold(HoldReason),
+}
+
+/// A latched fault and what is being done about it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+struct Latched {
+    code: FaultCode,
+    reaction: FaultReaction,
+}
+
+/// The hold timing: grace, then the force ramp (ns).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+struct HoldTiming {
+    grace_ns: u64,
+    ramp_ns: u64,
+}
+
+impl HoldTiming {
+    /// The force scale `elapsed_ns` into a hold: 1 during the grace, falling linearly to 0 over
+    /// the ramp; `None` once the ramp is over (the hold has timed out).
+    fn force_scale(&self, elapsed_ns: u64) -> Option<f64> {
+        if elapsed_ns < self.grace_ns {
+            return Some(1.0);
+        }
+        let into_ramp = elapsed_ns - self.grace_ns;
+        (into_ramp < self.ramp_ns).then(|| ramp_down(into_ramp, self.ramp_ns))
+    }
 }
 
 /// The HFVC executor: law, limits and state machine. See the module docs.
@@ -137,10 +187,14 @@ pub struct HfvcExecutor {
     plane: TaskPlane,
     limits: SafetyLimits,
     gains: Executor,
+    relief: Relief,
     dt_s: f64,
-    hold_ramp_ns: u64,
+    hold: HoldTiming,
+    /// `timeouts.input_gap_hold_s` (ns): `None` is strict.
+    input_gap_ns: Option<u64>,
     armed: bool,
-    fault: Option<FaultCode>,
+    fault: Option<Latched>,
+    fault_counts: [u32; FAULT_COUNT_SLOTS],
     shutting_down: bool,
     intake: ActionIntake,
     seqs: SeqWatch,
@@ -161,16 +215,28 @@ impl HfvcExecutor {
     pub fn new(setup: &RobotSetup) -> Result<Self, ExecutorError> {
         let p = &setup.task_plane;
         let plane = TaskPlane::from_axes(p.origin_in_base_m, p.x_axis_in_base, p.y_axis_in_base)?;
+        let limits = SafetyLimits::of_setup(setup);
+        let [fx, fy, _] = limits.max_force_in_tool_n;
+        let [_, _, tz] = limits.max_torque_in_tool_n_m;
         Ok(Self {
             plane,
-            limits: SafetyLimits::of_setup(setup),
+            limits,
             gains: setup.executor.clone(),
+            relief: Relief::of_setup(setup),
             dt_s: setup.rates.servo_period_s(),
-            hold_ramp_ns: sg_config::seconds_to_ns(setup.executor.hold_force_ramp_s),
+            hold: HoldTiming {
+                grace_ns: seconds_to_ns(setup.executor.hold_grace_s),
+                ramp_ns: seconds_to_ns(setup.executor.hold_force_ramp_s),
+            },
+            input_gap_ns: setup.timeouts.input_gap_hold_s.map(seconds_to_ns),
             armed: false,
             fault: None,
+            fault_counts: [0; FAULT_COUNT_SLOTS],
             shutting_down: false,
-            intake: ActionIntake::new(),
+            intake: ActionIntake::new(SetPointLimits {
+                max_force_n: [fx, fy],
+                max_torque_n_m: tz,
+            }),
             seqs: SeqWatch::default(),
             law: LawMemory::at_rest(),
             held_hand_from_tool: None,
@@ -180,9 +246,11 @@ impl HfvcExecutor {
             last_status: StatusReport {
                 state: ExecutorState::Idle,
                 fault: None,
+                fault_reaction: None,
                 hold_reason: None,
                 action_seq: 0,
                 rejected_action_count: 0,
+                fault_counts: [0; FAULT_COUNT_SLOTS],
             },
         })
     }
@@ -209,16 +277,15 @@ impl HfvcExecutor {
     }
 
     /// From now on answer every state with Hold at the measured pose (`ShuttingDown`), before
-    /// the service sends its final Stop.
+    /// the service sends its final Stop. A latched fault keeps its reaction (a relief goes on).
     pub fn begin_shutdown(&mut self) {
         self.shutting_down = true;
         if self.fault.is_none() {
             self.last_status = StatusReport {
                 state: ExecutorState::Holding,
-                fault: None,
                 hold_reason: Some(HoldReason::ShuttingDown),
                 action_seq: 0,
-                rejected_action_count: self.intake.rejected_count(),
+                ..self.report_base()
             };
         }
     }
@@ -232,7 +299,7 @@ impl HfvcExecutor {
     /// The latched fault.
     #[must_use]
     pub fn fault(&self) -> Option<FaultCode> {
-        self.fault
+        self.fault.map(|f| f.code)
     }
 
     /// The status after the last tick (or after the last `arm` / `disarm`).
@@ -247,10 +314,18 @@ impl HfvcExecutor {
         self.intake.has_valid()
     }
 
-    /// Offers an action sample without ticking (the service does this for every received
-    /// sample, so the rejection count is exact even between states).
-    pub fn offer_action(&mut self, action: &HfvcAction) {
-        self.intake.offer(action);
+    /// Whether, at `now_ns`, the newest valid action's horizon has passed (and no newer sample
+    /// was rejected): the executor holds for want of a plan.
+    #[must_use]
+    pub fn action_expired(&self, now_ns: u64) -> bool {
+        matches!(self.intake.status(now_ns), ActionStatus::Expired(_))
+    }
+
+    /// Offers an action sample that arrived at `now_ns` without ticking (the service does this
+    /// for every received sample, so the rejection count is exact even between states, and it
+    /// logs the reason of a rejection).
+    pub fn offer_action(&mut self, action: &HfvcAction, now_ns: u64) -> Offered {
+        self.intake.offer(action, now_ns)
     }
 
     /// A Stop command at the last valid measured pose (`None` if none was ever seen).
@@ -263,7 +338,7 @@ impl HfvcExecutor {
     /// allocates.
     pub fn tick(&mut self, inputs: &TickInputs, now_ns: u64) -> TickOutput {
         if let Some(action) = &inputs.action {
-            self.intake.offer(action);
+            self.intake.offer(action, now_ns);
         }
         let arm = &inputs.arm;
         if arm.validate().is_ok() {
@@ -276,6 +351,11 @@ impl HfvcExecutor {
             inputs.ft.as_ref(),
             now_ns,
         );
+        let tick = Tick {
+            inputs,
+            checked,
+            now_ns,
+        };
 
         if !self.armed {
             let frozen = if self.shutting_down {
@@ -283,29 +363,27 @@ impl HfvcExecutor {
             } else {
                 Frozen::Idle
             };
-            return self.freeze(frozen, arm.seq, now_ns, None);
+            return self.freeze(frozen, &tick, true);
         }
-        if let Some(code) = self.fault {
-            return self.freeze(Frozen::Fault(code), arm.seq, now_ns, None);
+        if self.fault.is_some() {
+            return self.fault_tick(&tick, None);
         }
         let driver = match checked {
             Ok(driver) => driver,
-            Err(code) => return self.latch(code, arm.seq, now_ns),
+            Err(code) if self.within_input_gap(code, inputs, now_ns) => {
+                return self.freeze(Frozen::Hold(HoldReason::InputGap), &tick, false);
+            }
+            Err(code) => return self.latch(code, &tick),
         };
         if self.shutting_down {
-            return self.freeze(
-                Frozen::Hold(HoldReason::ShuttingDown),
-                arm.seq,
-                now_ns,
-                None,
-            );
+            return self.freeze(Frozen::Hold(HoldReason::ShuttingDown), &tick, true);
         }
         if driver == DriverStatus::Idle {
-            return self.freeze(Frozen::Hold(HoldReason::DriverIdle), arm.seq, now_ns, None);
+            return self.freeze(Frozen::Hold(HoldReason::DriverIdle), &tick, true);
         }
         // Checked above: the FT sample is present and valid.
         let Some(ft) = inputs.ft.as_ref() else {
-            return self.latch(FaultCode::StaleFtSample, arm.seq, now_ns);
+            return self.latch(FaultCode::StaleFtSample, &tick);
         };
         let measured = PlanarMeasurement::new(&self.plane, arm, ft);
         let hand_from_tool = *self
@@ -314,16 +392,17 @@ impl HfvcExecutor {
 
         let (action, set_points, hold) = match self.intake.status(now_ns) {
             ActionStatus::NoAction => {
-                return self.freeze(Frozen::Hold(HoldReason::NoAction), arm.seq, now_ns, None);
+                return self.freeze(Frozen::Hold(HoldReason::NoAction), &tick, true);
             }
             ActionStatus::Rejected => {
-                let frozen = Frozen::Hold(HoldReason::ActionRejected);
-                return self.freeze(frozen, arm.seq, now_ns, None);
+                return self.freeze(Frozen::Hold(HoldReason::ActionRejected), &tick, true);
             }
             ActionStatus::Valid(a) => (*a, SetPoints::of_action(a), None),
             ActionStatus::Expired(a) => {
                 let since = *self.hold_since_ns.get_or_insert(now_ns);
-                let scale = ramp_down(now_ns.saturating_sub(since), self.hold_ramp_ns);
+                let Some(scale) = self.hold.force_scale(now_ns.saturating_sub(since)) else {
+                    return self.latch(FaultCode::HoldTimeout, &tick);
+                };
                 (
                     *a,
                     SetPoints::holding(a, scale),
@@ -340,13 +419,25 @@ impl HfvcExecutor {
             hold,
             &measured,
             &hand_from_tool,
-            arm.seq,
-            now_ns,
+            &tick,
         )
     }
 
+    /// Whether a failed input check is a stale input the setup tolerates for now
+    /// (`timeouts.input_gap_hold_s`): the newest arm state and FT sample are both valid, and
+    /// neither is older than the gap bound.
+    fn within_input_gap(&self, code: FaultCode, inputs: &TickInputs, now_ns: u64) -> bool {
+        let Some(gap_ns) = self.input_gap_ns else {
+            return false;
+        };
+        if !matches!(code, FaultCode::StaleArmState | FaultCode::StaleFtSample) {
+            return false;
+        }
+        let young = |stamp_ns: u64| now_ns.saturating_sub(stamp_ns) <= gap_ns;
+        young(inputs.arm.stamp_ns) && inputs.ft.is_some_and(|ft| young(ft.stamp_ns))
+    }
+
     /// Runs the admittance for `action` and sends its target, after the target checks.
-    #[allow(clippy::too_many_arguments)]
     fn run_law(
         &mut self,
         action: &HfvcAction,
@@ -354,16 +445,10 @@ impl HfvcExecutor {
         hold: Option<HoldReason>,
         measured: &PlanarMeasurement,
         hand_from_tool: &Isometry3<f64>,
-        answers_seq: u64,
-        now_ns: u64,
+        tick: &Tick<'_>,
     ) -> TickOutput {
         let Some(content) = ActionContent::of(action) else {
-            return self.freeze(
-                Frozen::Hold(HoldReason::ActionRejected),
-                answers_seq,
-                now_ns,
-                None,
-            );
+            return self.freeze(Frozen::Hold(HoldReason::ActionRejected), tick, true);
         };
         let gains = match (self.law.content, self.law.gains) {
             (Some(current), Some(gains)) if current == content => gains,
@@ -388,23 +473,22 @@ impl HfvcExecutor {
             Ok(t) => t,
             // A degenerate system is not a safety fault: nothing unsafe was measured or sent.
             Err(_) => {
-                let frozen = Frozen::Hold(HoldReason::ActionRejected);
-                return self.freeze(frozen, answers_seq, now_ns, None);
+                return self.freeze(Frozen::Hold(HoldReason::ActionRejected), tick, true);
             }
         };
         let target_in_plane = planar::advance(&measured.plane_from_hand, &twist, self.dt_s);
         let target = self.plane.lift(&target_in_plane, hand_from_tool);
         if let Err(code) = self.limits.check_target(&measured.base_from_tool, &target) {
-            return self.latch(code, answers_seq, now_ns);
+            return self.latch(code, tick);
         }
         let command = self.command(
             CommandKind::Servo,
             &ToolPose::from_isometry(&target),
-            answers_seq,
-            now_ns,
+            tick.inputs.arm.seq,
+            tick.now_ns,
         );
         if command.validate().is_err() {
-            return self.latch(FaultCode::IncrementLimit, answers_seq, now_ns);
+            return self.latch(FaultCode::IncrementLimit, tick);
         }
         let status = StatusReport {
             state: if hold.is_some() {
@@ -412,10 +496,9 @@ impl HfvcExecutor {
             } else {
                 ExecutorState::Running
             },
-            fault: None,
             hold_reason: hold,
             action_seq: action.seq,
-            rejected_action_count: self.intake.rejected_count(),
+            ..self.report_base()
         };
         self.last_status = status;
         TickOutput {
@@ -431,42 +514,132 @@ impl HfvcExecutor {
         }
     }
 
-    /// Latches `code` and holds.
-    fn latch(&mut self, code: FaultCode, answers_seq: u64, now_ns: u64) -> TickOutput {
-        self.fault = Some(code);
-        self.freeze(Frozen::Fault(code), answers_seq, now_ns, Some(code))
+    /// Latches `code` (counted) and reacts to it on this very tick.
+    fn latch(&mut self, code: FaultCode, tick: &Tick<'_>) -> TickOutput {
+        let reaction = if code == FaultCode::WrenchLimit {
+            FaultReaction::Relieve
+        } else {
+            FaultReaction::HoldPosition
+        };
+        self.fault = Some(Latched { code, reaction });
+        if let Some(count) = self.fault_counts.get_mut(usize::from(code.as_u8())) {
+            *count = count.saturating_add(1);
+        }
+        self.law = LawMemory::at_rest();
+        self.fault_tick(tick, Some(code))
     }
 
-    /// Hold at the last valid measured pose (this tick's, when it is valid), admittance reset.
-    fn freeze(
-        &mut self,
-        frozen: Frozen,
-        answers_seq: u64,
-        now_ns: u64,
-        new_fault: Option<FaultCode>,
-    ) -> TickOutput {
-        self.law = LawMemory::at_rest();
-        let (state, fault, hold_reason) = match frozen {
-            Frozen::Idle => (ExecutorState::Idle, None, None),
-            Frozen::Fault(code) => (ExecutorState::Fault, Some(code), None),
-            Frozen::Hold(reason) => (ExecutorState::Holding, None, Some(reason)),
+    /// A tick with a fault latched: relieve a wrench over its limit while the inputs can be
+    /// trusted, else hold position (module docs).
+    fn fault_tick(&mut self, tick: &Tick<'_>, new_fault: Option<FaultCode>) -> TickOutput {
+        let Some(mut latched) = self.fault else {
+            return self.freeze(Frozen::Idle, tick, true);
         };
+        let trusted = matches!(tick.checked, Ok(_) | Err(FaultCode::WrenchLimit));
+        let mut command = None;
+        let mut law = None;
+        if let (true, Some(ft)) = (trusted, tick.inputs.ft.as_ref()) {
+            latched.reaction = match (latched.reaction, self.relief.level(ft, &self.limits)) {
+                (_, WrenchLevel::Over) => FaultReaction::Relieve,
+                (_, WrenchLevel::Released) => FaultReaction::HoldPosition,
+                (reaction, WrenchLevel::Loaded) => reaction,
+            };
+            if latched.reaction == FaultReaction::Relieve {
+                (command, law) = self.relief_command(ft, tick).unzip();
+            }
+        }
+        self.fault = Some(latched);
+        let command = command.or_else(|| self.hold_command(tick));
         let status = StatusReport {
-            state,
-            fault,
-            hold_reason,
+            state: ExecutorState::Fault,
+            fault: Some(latched.code),
+            fault_reaction: Some(latched.reaction),
             action_seq: 0,
-            rejected_action_count: self.intake.rejected_count(),
+            ..self.report_base()
         };
         self.last_status = status;
-        let command = self
-            .last_valid_pose
-            .map(|pose| self.command(CommandKind::Hold, &pose, answers_seq, now_ns));
         TickOutput {
             command,
             status,
             new_fault,
+            law,
+        }
+    }
+
+    /// One relief step from the measured pose (`None` when the target fails its checks: then
+    /// the arm holds position).
+    fn relief_command(
+        &mut self,
+        ft: &FtSample,
+        tick: &Tick<'_>,
+    ) -> Option<(ArmCommand, LawReport)> {
+        let measured = PlanarMeasurement::new(&self.plane, &tick.inputs.arm, ft);
+        let hand_from_tool = self.held_hand_from_tool.unwrap_or(measured.hand_from_tool);
+        let twist = self.relief.twist(&measured.wrench_in_hand);
+        let target_in_plane = planar::advance(&measured.plane_from_hand, &twist, self.dt_s);
+        let target = self.plane.lift(&target_in_plane, &hand_from_tool);
+        self.limits
+            .check_target(&measured.base_from_tool, &target)
+            .ok()?;
+        let command = self.command(
+            CommandKind::Servo,
+            &ToolPose::from_isometry(&target),
+            tick.inputs.arm.seq,
+            tick.now_ns,
+        );
+        command.validate().ok()?;
+        Some((
+            command,
+            LawReport {
+                body_twist_in_hand: [twist.x, twist.y, twist.z],
+                force_setpoint: [0.0, 0.0],
+                target_in_plane,
+                measured_in_plane: measured.plane_from_hand,
+            },
+        ))
+    }
+
+    /// Hold at the last valid measured pose (this tick's, when it is valid); the admittance
+    /// state is reset unless `keep_law` (a transient input gap resumes where it was).
+    fn freeze(&mut self, frozen: Frozen, tick: &Tick<'_>, reset_law: bool) -> TickOutput {
+        if reset_law {
+            self.law = LawMemory::at_rest();
+        }
+        let (state, hold_reason) = match frozen {
+            Frozen::Idle => (ExecutorState::Idle, None),
+            Frozen::Hold(reason) => (ExecutorState::Holding, Some(reason)),
+        };
+        let status = StatusReport {
+            state,
+            hold_reason,
+            action_seq: 0,
+            ..self.report_base()
+        };
+        self.last_status = status;
+        TickOutput {
+            command: self.hold_command(tick),
+            status,
+            new_fault: None,
             law: None,
+        }
+    }
+
+    /// A Hold at the last valid measured pose, answering this tick's state.
+    fn hold_command(&mut self, tick: &Tick<'_>) -> Option<ArmCommand> {
+        let pose = self.last_valid_pose?;
+        Some(self.command(CommandKind::Hold, &pose, tick.inputs.arm.seq, tick.now_ns))
+    }
+
+    /// The counters and "nothing latched" of a status; callers set state, reason and action.
+    fn report_base(&self) -> StatusReport {
+        StatusReport {
+            state: ExecutorState::Idle,
+            fault: None,
+            fault_reaction: None,
+            hold_reason: None,
+            action_seq: 0,
+            rejected_action_count: self.intake.rejected_count(),
+            fault_counts: self.fault_counts,
         }
     }
 
@@ -504,15 +677,20 @@ impl HfvcExecutor {
         };
         StatusReport {
             state,
-            fault: None,
             hold_reason,
-            action_seq: 0,
-            rejected_action_count: self.intake.rejected_count(),
+            ..self.report_base()
         }
     }
 }
 
-/// The hold ramp: 1 at the start of the hold, falling linearly to 0 at `ramp_ns` (0 at once
+/// One tick's inputs and the result of their checks.
+struct Tick<'a> {
+    inputs: &'a TickInputs,
+    checked: Result<DriverStatus, FaultCode>,
+    now_ns: u64,
+}
+
+/// The hold ramp: 1 at the start of the ramp, falling linearly to 0 at `ramp_ns` (0 at once
 /// for a zero ramp).
 fn ramp_down(elapsed_ns: u64, ramp_ns: u64) -> f64 {
     if elapsed_ns >= ramp_ns {
@@ -533,5 +711,25 @@ mod tests {
         assert_eq!(ramp_down(50, 200), 0.75);
         assert_eq!(ramp_down(200, 200), 0.0);
         assert_eq!(ramp_down(10, 0), 0.0);
+    }
+
+    #[test]
+    fn the_hold_keeps_full_force_for_the_grace_then_ramps_then_times_out() {
+        let hold = HoldTiming {
+            grace_ns: 5_000,
+            ramp_ns: 1_000,
+        };
+        assert_eq!(hold.force_scale(0), Some(1.0));
+        assert_eq!(hold.force_scale(4_999), Some(1.0));
+        assert_eq!(hold.force_scale(5_000), Some(1.0));
+        assert_eq!(hold.force_scale(5_250), Some(0.75));
+        assert_eq!(hold.force_scale(5_999), Some(1.0 - 999.0 / 1000.0));
+        assert_eq!(hold.force_scale(6_000), None);
+        let no_ramp = HoldTiming {
+            grace_ns: 5_000,
+            ramp_ns: 0,
+        };
+        assert_eq!(no_ramp.force_scale(4_999), Some(1.0));
+        assert_eq!(no_ramp.force_scale(5_000), None);
     }
 }

@@ -13,7 +13,8 @@
 //! - [`admittance`]: the law of one tick on fixed-size vectors (no allocation, no panic).
 //! - [`planar`]: tool pose ↔ planar hand pose and wrench, target integration, increments.
 //! - [`safety`]: input freshness, status, wrench, workspace and increment checks.
-//! - [`action`]: newest-wins action intake with rejection and expiry.
+//! - [`relief`]: the reaction to a wrench over its limit (compliant toward zero wrench).
+//! - [`action`]: newest-wins action intake with rejection (and its reason) and expiry.
 //! - [`executor`]: [`HfvcExecutor`], the state machine (`Idle` / `Running` / `Holding` /
 //!   `Fault`) and `tick(inputs, now_ns) -> TickOutput`.
 //! - [`request_gate`]: which arm / disarm requests count.
@@ -72,6 +73,7 @@ pub mod cli;
 pub mod executor;
 pub mod gains;
 pub mod planar;
+pub mod relief;
 pub mod request_gate;
 pub mod safety;
 pub mod service;

@@ -9,6 +9,16 @@
 //! `ArmState` with exactly one `ArmCommand` naming it (`answers_state_seq`), which is what the
 //! lockstep simulator waits for. [`ExecutorService::run`] repeats `step` with a short sleep and
 //! on shutdown holds first, then sends one Stop.
+//!
+//! **Lockstep with the planner** ([`ServiceOptions::wait_for_action`], simulation only): the
+//! simulated clock stands still while the executor has not answered, so the executor can keep
+//! simulated time from running past the plan: it answers no state until the first valid
+//! action, and, when the newest action's horizon has passed while `sg/plan/status` says the
+//! planner is planning, it waits (up to [`ServiceOptions::planner_wait`] of wall time per
+//! expired action) for a fresh one. A planner that is slow, stalled or restarting then costs
+//! wall time, not simulated time — the run stays independent of the machine's load — while a
+//! planner that stays away longer lets the hold and its grace play out on the simulated clock.
+//! In real time the executor never waits on the planner.
 
 use std::time::{Duration, Instant};
 
@@ -20,9 +30,10 @@ use sg_ipc::{Clock, IpcContext, IpcError, LoopStats, MonotonicClock, Shutdown, W
 use sg_msgs::ports::{self, PortError, TopicPublisher, TopicSubscriber, newest};
 use sg_msgs::{
     ArmCommand, ArmState, ExecutorRequest, ExecutorStatus, FaultCode, FtSample, HfvcAction,
-    RequestKind,
+    PlanStatus, PlannerStatus, RequestKind,
 };
 
+use crate::action::Offered;
 use crate::executor::{ExecutorError, HfvcExecutor, TickInputs};
 use crate::request_gate::RequestGate;
 use sg_config::seconds_to_ns;
@@ -36,6 +47,8 @@ pub const SHUTDOWN_HOLD_TIME: Duration = Duration::from_millis(50);
 /// How often the publishers refresh their connections while no state comes, so a late
 /// subscriber (recorder, launcher) gets the history sample.
 const CONNECTION_REFRESH: Duration = Duration::from_millis(10);
+/// Rejected actions logged one by one before the log thins out to every 100th.
+const LOGGED_REJECTIONS: u64 = 10;
 
 /// Which clock `now` of a tick comes from.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -55,9 +68,14 @@ pub struct ServiceOptions {
     pub clock: ClockSource,
     /// Armed at start, without an `Arm` request (default: false).
     pub arm_at_start: bool,
-    /// Answer no state until the first valid action arrived (default: false): makes lockstep
-    /// runs deterministic.
+    /// Lockstep with the planner (default: false; see the module docs): answer no state until
+    /// the first valid action arrived, nor while the newest action has expired and the planner
+    /// says it is planning (up to `planner_wait`).
     pub wait_for_action: bool,
+    /// With `wait_for_action`: the longest wall-clock wait for a fresh action once the newest
+    /// one expired (default: 10 s: a planner restart with back-off, or a stall of a few
+    /// seconds).
+    pub planner_wait: Duration,
     /// Sleep between polls while no state comes (default: 100 µs; zero spins).
     pub poll_interval: Duration,
     /// Shut down (hold, Stop) after answering this many states (default: none).
@@ -70,6 +88,7 @@ impl Default for ServiceOptions {
             clock: ClockSource::Monotonic,
             arm_at_start: false,
             wait_for_action: false,
+            planner_wait: Duration::from_secs(10),
             poll_interval: Duration::from_micros(100),
             max_ticks: None,
         }
@@ -113,6 +132,7 @@ pub struct ExecutorService<C: Clock = MonotonicClock> {
     arm_sub: Sub<ArmState>,
     ft_sub: Sub<FtSample>,
     action_sub: Sub<HfvcAction>,
+    planner_sub: Sub<PlannerStatus>,
     request_sub: Sub<ExecutorRequest>,
     command_pub: Pub<ArmCommand>,
     status_pub: Pub<ExecutorStatus>,
@@ -131,10 +151,16 @@ pub struct ExecutorService<C: Clock = MonotonicClock> {
     newest_arm_received_ns: u64,
     newest_ft: Option<FtSample>,
     newest_action: Option<HfvcAction>,
+    /// The newest planner status: whether it is planning (lockstep wait).
+    newest_planner: Option<PlannerStatus>,
+    /// The expired action the lockstep wait is waiting to replace, and since when.
+    planner_wait_since: Option<((u64, u64), Instant)>,
+    /// Actions rejected and logged (the first [`LOGGED_REJECTIONS`] each, then every 100th).
+    rejections_logged: u64,
     last_answered_seq: Option<u64>,
     answered: u64,
-    /// Faults latched since start, and the last one (for the exit summary).
-    faults: (u64, Option<FaultCode>),
+    /// The last fault latched (for the exit summary; the counts are the executor's).
+    last_fault: Option<FaultCode>,
     last_connection_refresh: Option<Instant>,
     // Last: the ports above drop before their node.
     _node: Node<ipc::Service>,
@@ -176,6 +202,7 @@ impl<C: Clock> ExecutorService<C> {
         let arm_sub = ports::open_subscriber(&node)?;
         let ft_sub = ports::open_subscriber(&node)?;
         let action_sub = ports::open_subscriber(&node)?;
+        let planner_sub = ports::open_subscriber(&node)?;
         let request_sub = ports::open_subscriber(&node)?;
         let command_pub = ports::open_publisher(&node)?;
         let status_pub = ports::open_publisher(&node)?;
@@ -184,6 +211,7 @@ impl<C: Clock> ExecutorService<C> {
             arm_sub,
             ft_sub,
             action_sub,
+            planner_sub,
             request_sub,
             command_pub,
             status_pub,
@@ -202,9 +230,12 @@ impl<C: Clock> ExecutorService<C> {
             newest_arm_received_ns: now,
             newest_ft: None,
             newest_action: None,
+            newest_planner: None,
+            planner_wait_since: None,
+            rejections_logged: 0,
             last_answered_seq: None,
             answered: 0,
-            faults: (0, None),
+            last_fault: None,
             last_connection_refresh: None,
             _node: node,
         })
@@ -226,7 +257,7 @@ impl<C: Clock> ExecutorService<C> {
     /// A state is answered once an `FtSample` has arrived, or once the state-age limit has
     /// passed since the first state without one (then the missing FT faults): the driver
     /// publishes state and FT back to back and the first poll may fall between them. With
-    /// `wait_for_action` no state is answered before the first valid action.
+    /// `wait_for_action` no state is answered before the first action (see the module docs).
     ///
     /// # Errors
     ///
@@ -247,7 +278,8 @@ impl<C: Clock> ExecutorService<C> {
 
     /// Faults latched since start, and the last one's code.
     pub fn faults(&self) -> (u64, Option<FaultCode>) {
-        self.faults
+        let counts = self.executor.status().fault_counts;
+        (counts.iter().map(|&c| u64::from(c)).sum(), self.last_fault)
     }
 
     /// Steps until `shutdown` is requested (or `max_ticks` states were answered), sleeping
@@ -352,8 +384,21 @@ impl<C: Clock> ExecutorService<C> {
             self.newest_ft = Some(ft);
         }
         if let Some(action) = newest(&self.action_sub)? {
-            self.executor.offer_action(&action);
+            // In driver-clock mode "now" is the newest state's stamp: before the first state the
+            // tick offers the action instead.
+            let now = match (self.options.clock, self.newest_arm) {
+                (ClockSource::Monotonic, _) => Some(self.clock.now_ns()),
+                (ClockSource::Driver, arm) => arm.map(|a| a.stamp_ns),
+            };
+            if let Some(now) = now
+                && let Offered::Rejected(why) = self.executor.offer_action(&action, now)
+            {
+                self.log_rejection(&action, &why);
+            }
             self.newest_action = Some(action);
+        }
+        if let Some(status) = newest(&self.planner_sub)? {
+            self.newest_planner = Some(status);
         }
         while let Some(request) = ports::receive(&self.request_sub)? {
             match self.gate.decide(&request) {
@@ -373,7 +418,7 @@ impl<C: Clock> ExecutorService<C> {
         if self.last_answered_seq == Some(arm.seq) {
             return None;
         }
-        if self.options.wait_for_action && !self.executor.has_valid_action() {
+        if self.options.wait_for_action && self.waits_for_planner(&arm) {
             return None;
         }
         if self.newest_ft.is_none() {
@@ -387,6 +432,49 @@ impl<C: Clock> ExecutorService<C> {
             }
         }
         Some(arm)
+    }
+
+    /// Lockstep with the planner (module docs): whether to leave `arm` unanswered for now.
+    fn waits_for_planner(&mut self, arm: &ArmState) -> bool {
+        // Until the first action sample (a rejected one ends the wait too: the executor then
+        // holds and says why, it never hangs the world).
+        if self.newest_action.is_none() {
+            return true;
+        }
+        let now = self.tick_now(arm);
+        let planning = self
+            .newest_planner
+            .is_some_and(|p| matches!(p.status(), Ok(PlanStatus::Planned | PlanStatus::Waiting)));
+        let expired = self.executor.action_expired(now);
+        let Some(action) = self.newest_action.filter(|_| expired && planning) else {
+            self.planner_wait_since = None;
+            return false;
+        };
+        let key = (action.seq, action.stamp_ns);
+        match self.planner_wait_since {
+            Some((waiting_for, since)) if waiting_for == key => {
+                since.elapsed() < self.options.planner_wait
+            }
+            _ => {
+                self.planner_wait_since = Some((key, Instant::now()));
+                true
+            }
+        }
+    }
+
+    /// Logs a rejected action with its reason: the first [`LOGGED_REJECTIONS`], then every
+    /// 100th (a misbehaving planner must not flood the log; every one is counted).
+    fn log_rejection(&mut self, action: &HfvcAction, why: &crate::action::Rejection) {
+        self.rejections_logged += 1;
+        let n = self.rejections_logged;
+        if n <= LOGGED_REJECTIONS || n.is_multiple_of(100) {
+            tracing::warn!(
+                "rejected action seq {} (stage {}, mode {:?}): {why} ({n} rejected so far)",
+                action.seq,
+                action.stage,
+                action.mode_str()
+            );
+        }
     }
 
     fn tick_now(&self, arm: &ArmState) -> u64 {
@@ -403,15 +491,41 @@ impl<C: Clock> ExecutorService<C> {
             ClockSource::Monotonic => start_ns,
             ClockSource::Driver => arm.stamp_ns,
         };
+        if let Some(action) = self.newest_action
+            && let Offered::Rejected(why) = self.executor.offer_action(&action, now)
+        {
+            self.log_rejection(&action, &why);
+        }
         let inputs = TickInputs {
             arm: *arm,
             ft: self.newest_ft,
             action: self.newest_action,
         };
+        let before = self.executor.status();
         let out = self.executor.tick(&inputs, now);
         if let Some(code) = out.new_fault {
             self.gate.note_fault(start_ns);
-            self.faults = (self.faults.0.saturating_add(1), Some(code));
+            self.last_fault = Some(code);
+            tracing::error!(
+                "fault {code:?} latched at state {} ({:?}); re-arm with `sg executor arm`",
+                arm.seq,
+                out.status.fault_reaction
+            );
+        } else if before.state != out.status.state
+            || before.hold_reason != out.status.hold_reason
+            || before.fault_reaction != out.status.fault_reaction
+        {
+            tracing::info!(
+                "{:?}{}{} at state {}",
+                out.status.state,
+                out.status
+                    .hold_reason
+                    .map_or(String::new(), |r| format!(" ({r:?})")),
+                out.status
+                    .fault_reaction
+                    .map_or(String::new(), |r| format!(" ({r:?})")),
+                arm.seq
+            );
         }
         if let Some(command) = out.command {
             self.send_command(command)?;
@@ -439,7 +553,14 @@ impl<C: Clock> ExecutorService<C> {
     fn publish_status(&mut self) -> Result<(), StepError> {
         let now = self.clock.now_ns();
         let window = self.stats.take_window();
-        let report = self.executor.status();
+        let mut report = self.executor.status();
+        if self.planner_wait_since.is_some() && report.fault.is_none() {
+            // Waiting in lockstep for a fresh action: the world stands still, the action has
+            // expired; say so rather than the last tick's state.
+            report.state = sg_msgs::ExecutorState::Holding;
+            report.hold_reason = Some(sg_msgs::HoldReason::ActionExpired);
+            report.action_seq = 0;
+        }
         self.status_seq = self.status_seq.wrapping_add(1);
         let status = ExecutorStatus {
             seq: self.status_seq,
@@ -454,9 +575,11 @@ impl<C: Clock> ExecutorService<C> {
             latency_max_ns: window.latency.max_ns,
             rejected_action_count: report.rejected_action_count,
             action_seq: report.action_seq,
+            fault_counts: report.fault_counts,
             state: report.state.as_u8(),
             fault_code: report.fault.map_or(0, |f| f.as_u8()),
             hold_reason: report.hold_reason.map_or(0, |h| h.as_u8()),
+            fault_reaction: report.fault_reaction.map_or(0, |r| r.as_u8()),
         };
         ports::send(&self.status_pub, status)?;
         self.next_status_ns = self.next_status_ns.saturating_add(self.status_period_ns);

@@ -91,6 +91,8 @@ pub fn action_with(r_a: [[f64; 3]; 3], n_af: u8, w_av: [f64; 3], eta_af: [f64; 3
         seq: 1,
         stamp_ns: 0,
         based_on_estimate_seq: 1,
+        estimate_object_pose_in_plane: [0.0, 0.05, 0.0],
+        estimate_hand_pose_in_plane: [0.0, 0.1, 0.0],
         valid_for_ns: 100_000_000,
         psi: 0.26,
         characteristic_length_m: 0.15,

@@ -197,8 +197,13 @@ proptest! {
             let s = out.status;
             prop_assert_eq!(s.fault.is_some(), s.state == ExecutorState::Fault);
             prop_assert_eq!(s.hold_reason.is_some(), s.state == ExecutorState::Holding);
+            prop_assert_eq!(s.fault_reaction.is_some(), s.state == ExecutorState::Fault);
             if command.kind().expect("kind") == CommandKind::Servo {
-                prop_assert!(matches!(s.state, ExecutorState::Running | ExecutorState::Holding));
+                // The law (running or holding), or a relief of a wrench over its limit.
+                prop_assert!(
+                    matches!(s.state, ExecutorState::Running | ExecutorState::Holding)
+                        || s.fault_reaction == Some(sg_msgs::FaultReaction::Relieve)
+                );
                 // A servo target is inside the workspace box.
                 for i in 0..3 {
                     prop_assert!(target.position_m_in_base[i] >= limits.workspace_min_in_base_m[i]);

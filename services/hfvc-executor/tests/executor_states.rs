@@ -9,7 +9,8 @@ use sg_geometry::{Isometry3, Pose2, UnitQuaternion, Vector2, Vector3};
 use sg_hfvc_executor::{HfvcExecutor, TickInputs, TickOutput};
 use sg_ipc::Clock;
 use sg_msgs::{
-    ArmCommand, ArmState, CommandKind, DriverStatus, ExecutorState, FaultCode, FtStatus, HoldReason,
+    ArmCommand, ArmState, CommandKind, DriverStatus, ExecutorState, FaultCode, FaultReaction,
+    FtStatus, HoldReason,
 };
 
 fn kind(out: &TickOutput) -> CommandKind {
@@ -38,8 +39,10 @@ fn pushing_action() -> sg_msgs::HfvcAction {
 }
 
 #[test]
-fn an_expired_action_holds_with_zero_velocity_and_ramps_the_force_to_zero() {
-    let setup = setup(); // hold_force_ramp_s = 0.2
+fn an_expired_action_keeps_the_grasp_for_the_grace_then_ramps_the_force_and_times_out() {
+    let mut setup = setup();
+    setup.executor.hold_grace_s = 0.1; // 50 ticks
+    setup.executor.hold_force_ramp_s = 0.2; // 100 ticks
     let mut rig = Rig::armed(&setup);
     rig.send_action(pushing_action()); // stamped now, valid for 10 ms = 5 ticks
     for _ in 0..4 {
@@ -48,8 +51,8 @@ fn an_expired_action_holds_with_zero_velocity_and_ramps_the_force_to_zero() {
         assert_eq!(out.status.action_seq, 1);
     }
     // Tick 5 is at stamp + 10 ms: the horizon has passed.
-    let mut ramp = Vec::new();
-    for k in 0..=120u32 {
+    let mut held = Vec::new();
+    for k in 0..150u32 {
         let out = rig.tick();
         assert_eq!(out.status.state, ExecutorState::Holding, "hold tick {k}");
         assert_eq!(out.status.hold_reason, Some(HoldReason::ActionExpired));
@@ -63,19 +66,83 @@ fn an_expired_action_holds_with_zero_velocity_and_ramps_the_force_to_zero() {
         // Velocity axes (hand y, θ) at zero exactly.
         assert_eq!(law.body_twist_in_hand[1], 0.0);
         assert_eq!(law.body_twist_in_hand[2], 0.0);
-        ramp.push(law.force_setpoint[0]);
+        held.push(law.force_setpoint[0]);
     }
-    // Linear over 0.2 s = 100 ticks from the first hold tick.
-    assert_eq!(ramp[0], -10.0);
-    assert!((ramp[25] + 7.5).abs() < 1e-12);
-    assert!((ramp[50] + 5.0).abs() < 1e-12);
-    assert_eq!(ramp[100], 0.0);
-    assert_eq!(ramp[120], 0.0);
+    // The full force for the 50 grace ticks, then linear over 100 ticks.
+    assert!(held[..50].iter().all(|f| *f == -10.0), "{:?}", &held[..50]);
+    assert_eq!(held[50], -10.0);
+    assert!((held[75] + 7.5).abs() < 1e-12);
+    assert!((held[100] + 5.0).abs() < 1e-12);
+    assert!((held[149] + 0.1).abs() < 1e-12);
+    // Then the hold has timed out: a fault, holding position.
+    let (arm, ft) = rig.next_inputs();
+    let out = rig.tick_with(arm, Some(ft));
+    assert_eq!(out.new_fault, Some(FaultCode::HoldTimeout));
+    assert_eq!(out.status.fault_reaction, Some(FaultReaction::HoldPosition));
+    assert_holds_at(&out, &arm);
+    assert_eq!(
+        out.status.fault_counts[FaultCode::HoldTimeout.as_u8() as usize],
+        1
+    );
 }
 
 #[test]
-fn a_zero_ramp_drops_the_force_at_once() {
+fn the_default_grace_outlasts_a_planner_restart() {
+    let setup = setup(); // hold_grace_s = 5 s by default
+    assert_eq!(setup.executor.hold_grace_s, 5.0);
+    let mut rig = Rig::armed(&setup);
+    rig.send_action(pushing_action());
+    for _ in 0..5 {
+        rig.tick();
+    }
+    // 4.9 s of holding at the full force.
+    for k in 0..2_450u32 {
+        let out = rig.tick();
+        assert_eq!(
+            out.status.hold_reason,
+            Some(HoldReason::ActionExpired),
+            "{k}"
+        );
+        assert_eq!(out.law.expect("ran").force_setpoint[0], -10.0, "{k}");
+    }
+}
+
+#[test]
+fn a_fresh_action_resumes_from_the_hold_without_a_jump() {
     let mut setup = setup();
+    setup.executor.hold_grace_s = 1.0;
+    let mut rig = Rig::armed(&setup);
+    // The wrench the force axis (hand x) sees: 4 N against a -10 N set-point, so the force axis
+    // moves at a steady velocity the hold must not reset.
+    rig.ft.force_n_in_tool = [-4.0, 0.0, 0.0];
+    rig.send_action(pushing_action());
+    for _ in 0..5 {
+        rig.tick();
+    }
+    let mut last_hold = None;
+    for _ in 0..100 {
+        let out = rig.tick();
+        assert_eq!(out.status.hold_reason, Some(HoldReason::ActionExpired));
+        last_hold = out.law;
+    }
+    let last_hold = last_hold.expect("the law ran while holding");
+    let mut fresh = pushing_action();
+    fresh.seq = 2;
+    rig.send_action(fresh);
+    let out = rig.tick();
+    assert_eq!(out.status.state, ExecutorState::Running);
+    let resumed = out.law.expect("ran");
+    // The force axis goes on at the hold's velocity (same frame: admittance state kept) ...
+    let force_axis_change = (resumed.body_twist_in_hand[0] - last_hold.body_twist_in_hand[0]).abs();
+    assert!(force_axis_change < 1e-4, "Δvx = {force_axis_change} m/s");
+    // ... and the velocity axes start from the action's set-points (hand y 0.01 m/s).
+    assert_eq!(resumed.body_twist_in_hand[1], 0.01);
+}
+
+#[test]
+fn a_zero_grace_and_ramp_time_out_at_once() {
+    let mut setup = setup();
+    setup.executor.hold_grace_s = 0.0;
     setup.executor.hold_force_ramp_s = 0.0;
     let mut rig = Rig::armed(&setup);
     rig.send_action(pushing_action());
@@ -83,8 +150,8 @@ fn a_zero_ramp_drops_the_force_at_once() {
         rig.tick();
     }
     let out = rig.tick();
-    assert_eq!(out.status.hold_reason, Some(HoldReason::ActionExpired));
-    assert_eq!(out.law.expect("ran").force_setpoint, [0.0, 0.0]);
+    assert_eq!(out.new_fault, Some(FaultCode::HoldTimeout));
+    assert_eq!(kind(&out), CommandKind::Hold);
 }
 
 #[test]

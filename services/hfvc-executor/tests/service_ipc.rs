@@ -208,7 +208,7 @@ fn requests_stamped_before_start_are_ignored_and_an_arm_after_it_arms() {
 }
 
 #[test]
-fn wait_for_action_answers_nothing_until_a_valid_action_arrives() {
+fn wait_for_action_answers_nothing_until_an_action_arrives() {
     let iso = IsolatedPrefix::new("hfvcwa");
     let clock = ManualClock::new(START_NS);
     {
@@ -227,19 +227,28 @@ fn wait_for_action_answers_nothing_until_a_valid_action_arrives() {
         for _ in 0..3 {
             assert_eq!(service.step().expect("step").answered_state_seq, None);
         }
+        // A rejected action ends the wait too (the world must not hang on a bad planner): the
+        // state is answered with a Hold at the measured pose, and the rejection counted.
         let mut bad = velocity_action();
         bad.w_av[0] = f64::NAN;
         peers.action.send_copy(bad).expect("send");
-        assert_eq!(service.step().expect("step").answered_state_seq, None);
+        assert_eq!(service.step().expect("step").answered_state_seq, Some(1));
+        assert_eq!(
+            service.executor().status().hold_reason,
+            Some(sg_msgs::HoldReason::ActionRejected)
+        );
+        let held = peers.commands();
+        assert_eq!(held.last().map(|c| c.kind()), Some(Ok(CommandKind::Hold)));
         let mut good = velocity_action();
         good.seq = 2;
         good.stamp_ns = sim_now;
         peers.action.send_copy(good).expect("send");
-        assert_eq!(service.step().expect("step").answered_state_seq, Some(1));
+        peers.publish_tick(2, sim_now + PERIOD_NS);
+        assert_eq!(service.step().expect("step").answered_state_seq, Some(2));
         let c = peers.commands();
         assert_eq!(c.len(), 1);
         assert_eq!(c[0].kind().expect("kind"), CommandKind::Servo);
-        assert_eq!(c[0].stamp_ns, sim_now, "driver clock");
+        assert_eq!(c[0].stamp_ns, sim_now + PERIOD_NS, "driver clock");
         assert_eq!(service.executor().status().rejected_action_count, 1);
     }
 }

@@ -48,6 +48,16 @@ pub enum ActionFileError {
         /// The file.
         path: String,
     },
+    /// `n_af + n_av` is not 3.
+    #[error("{path}: n_af = {n_af} and n_av = {n_av} must add up to 3 (the planar twist's axes)")]
+    AxisCount {
+        /// The file.
+        path: String,
+        /// Force-controlled axes.
+        n_af: u8,
+        /// Velocity-controlled axes.
+        n_av: u8,
+    },
     /// `w_av` / `eta_af` do not have `n_av` / `n_af` entries.
     #[error("{path}: {field} has {got} entries, expected {expected}")]
     Length {
@@ -147,12 +157,15 @@ pub fn parse_action(
             path: path.to_owned(),
             message: e.to_string(),
         })?;
+    // Deserialized from the text (not the value) so that an error has its line and column too.
     let parse_err = |e: serde_path_to_error::Error<serde_json::Error>| ActionFileError::Parse {
         path: path.to_owned(),
         message: format!("at {}: {}", e.path(), e.inner()),
     };
     let (block, top_length) = if value.get("selected").is_some() {
-        let plan: PlanOutput = serde_path_to_error::deserialize(value).map_err(parse_err)?;
+        let plan: PlanOutput =
+            serde_path_to_error::deserialize(&mut serde_json::Deserializer::from_str(text))
+                .map_err(parse_err)?;
         let Some(block) = plan.selected else {
             return Err(ActionFileError::NothingSelected {
                 path: path.to_owned(),
@@ -161,7 +174,9 @@ pub fn parse_action(
         };
         (block, plan.characteristic_length)
     } else {
-        let block: ActionBlock = serde_path_to_error::deserialize(value).map_err(parse_err)?;
+        let block: ActionBlock =
+            serde_path_to_error::deserialize(&mut serde_json::Deserializer::from_str(text))
+                .map_err(parse_err)?;
         (block, None)
     };
     let length = characteristic_length_m
@@ -171,9 +186,16 @@ pub fn parse_action(
             path: path.to_owned(),
         })?;
     let h = &block.hfvc;
+    if usize::from(h.n_af) + usize::from(h.n_av) != 3 {
+        return Err(ActionFileError::AxisCount {
+            path: path.to_owned(),
+            n_af: h.n_af,
+            n_av: h.n_av,
+        });
+    }
     let padded = |field: &'static str, values: &[f64], expected: u8| {
         let expected = usize::from(expected);
-        if values.len() != expected || expected > 3 {
+        if values.len() != expected {
             return Err(ActionFileError::Length {
                 path: path.to_owned(),
                 field,
@@ -194,6 +216,8 @@ pub fn parse_action(
         seq: 0,
         stamp_ns: 0,
         based_on_estimate_seq: 0,
+        estimate_object_pose_in_plane: [0.0; 3],
+        estimate_hand_pose_in_plane: [0.0; 3],
         valid_for_ns,
         psi: block.psi,
         characteristic_length_m: length,
@@ -280,6 +304,30 @@ mod tests {
         let nan_like = PLAN.replace("\"psi\": 0.26", "\"psi\": \"x\"");
         let err = parse_action("p.json", &nan_like, 1, 0, None).expect_err("psi is a string");
         assert!(err.to_string().contains("selected.psi"), "{err}");
+        assert!(err.to_string().contains("line 4 column"), "{err}");
+        let broken = PLAN.replace("\"status\": \"ok\",", "\"status\": \"ok\"");
+        let err = parse_action("p.json", &broken, 1, 0, None).expect_err("missing comma");
+        assert!(err.to_string().starts_with("p.json: expected `,`"), "{err}");
+        assert!(err.to_string().contains("line 3 column"), "{err}");
+        // n_af = 4: one message about the axis count, not "4 entries, expected 4".
+        let four = PLAN.replace("\"n_af\": 2", "\"n_af\": 4").replace(
+            "\"eta_af\": [-15.0, 0.0]",
+            "\"eta_af\": [-15.0, 0.0, 0.0, 0.0]",
+        );
+        let err = parse_action("p.json", &four, 1, 0, None).expect_err("4 force axes");
+        assert_eq!(
+            err.to_string(),
+            "p.json: n_af = 4 and n_av = 1 must add up to 3 (the planar twist's axes)"
+        );
+        // An absurd characteristic length is refused (the action's sane range).
+        for l in [1e-300, 1e300, 5e-324] {
+            let err = parse_action("p.json", PLAN, 1, 0, Some(l)).expect_err("absurd L");
+            assert!(
+                err.to_string().contains("characteristic_length_m = ")
+                    && err.to_string().contains("is outside [0.001, 10]"),
+                "{err}"
+            );
+        }
         let zero = parse_action("p.json", PLAN, 0, 0, None).expect_err("zero horizon");
         assert!(matches!(zero, ActionFileError::Invalid { .. }));
     }

@@ -4,9 +4,10 @@
 use std::time::Duration;
 
 use iceoryx2::port::update_connections::UpdateConnections;
+use iceoryx2::service::ipc;
 use sg_ipc::{IpcContext, Shutdown, monotonic_now_ns};
 use sg_msgs::ports::{self, PortError};
-use sg_msgs::{ExecutorRequest, HfvcAction, RequestKind};
+use sg_msgs::{ArmState, ExecutorRequest, HfvcAction, RequestKind};
 use thiserror::Error;
 
 /// Why publishing failed.
@@ -20,6 +21,10 @@ pub enum PublishError {
     #[error(transparent)]
     Port(#[from] PortError),
 }
+
+/// How long `sg action publish` waits for the driver's first `ArmState` (its clock) before the
+/// first send (ns).
+const FIRST_STATE_WAIT_NS: u64 = 200_000_000;
 
 /// How `sg action publish` repeats and when it stops.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -38,9 +43,15 @@ pub struct PublishSummary {
     pub sent: u64,
 }
 
-/// Publishes `action` on `sg/plan/action` (seq from 1, stamped with `CLOCK_MONOTONIC` at each
-/// send) until `shutdown` or the duration. While waiting it keeps refreshing its connections so
-/// a subscriber that starts later still gets the newest sample from the topic's history.
+/// Publishes `action` on `sg/plan/action` (seq from 1) until `shutdown` or the duration. While
+/// waiting it keeps refreshing its connections so a subscriber that starts later still gets the
+/// newest sample from the topic's history.
+///
+/// Each send is stamped on the driver's clock, as the planner stamps its actions (with the
+/// estimate's, i.e. an arm state's, stamp): the newest `ArmState` on `sg/arm/state`, or
+/// `CLOCK_MONOTONIC` before the first (a robot driver's clock). A lockstep simulator's clock
+/// stands still while it waits, so a wall-clock stamp would lie in its future, and the executor
+/// rejects actions stamped in the future.
 ///
 /// # Errors
 ///
@@ -53,6 +64,8 @@ pub fn publish_action(
 ) -> Result<PublishSummary, PublishError> {
     let node = ctx.create_node("sg_action_publish")?;
     let publisher = ports::open_publisher(&node)?;
+    let states: ports::TopicSubscriber<ArmState, ipc::Service> = ports::open_subscriber(&node)?;
+    let mut driver_clock: Option<u64> = None;
     let start_ns = monotonic_now_ns();
     let period_ns = options
         .repeat_hz
@@ -69,11 +82,20 @@ pub fn publish_action(
         {
             break;
         }
-        if sent == 0 || period_ns.is_some_and(|_| now >= next_send_ns) {
+        if let Some(state) = ports::newest(&states)? {
+            driver_clock = Some(state.stamp_ns);
+        }
+        // A running driver's newest state arrives (from the topic's history) within a few
+        // refreshes of its publisher; without one after FIRST_STATE_WAIT, the monotonic clock.
+        let first_state_due =
+            driver_clock.is_some() || now.saturating_sub(start_ns) >= FIRST_STATE_WAIT_NS;
+        if (sent == 0 && first_state_due)
+            || (sent > 0 && period_ns.is_some_and(|_| now >= next_send_ns))
+        {
             let mut sample = *action;
             sent += 1;
             sample.seq = sent;
-            sample.stamp_ns = now;
+            sample.stamp_ns = driver_clock.unwrap_or(now);
             ports::send(&publisher, sample)?;
             if let Some(p) = period_ns {
                 next_send_ns = next_send_ns.saturating_add(p).max(now);

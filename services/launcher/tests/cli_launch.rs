@@ -398,7 +398,12 @@ fn ctrl_c_stops_the_set_in_reverse_order_and_exits_0() {
     // Started in order, each with its flags and the run's prefix.
     let starts = bins.events_of("start");
     assert_eq!(names(&starts), ALL);
-    let prefix = format!("--iceoryx2-prefix {}", iso.prefix());
+    // The run's prefix, and the launcher's pid: each child stops when the launcher dies.
+    let prefix = format!(
+        "--iceoryx2-prefix {} --supervisor-pid {}",
+        iso.prefix(),
+        launch.child.id()
+    );
     let expected_flags = [
         format!("--setup {SETUP} --lockstep {prefix}"),
         format!("--setup {SETUP} {prefix}"),
@@ -588,9 +593,11 @@ fn executor_status(seq: u64) -> ExecutorStatus {
         latency_max_ns: 150_000,
         rejected_action_count: 0,
         action_seq: seq,
+        fault_counts: [0; sg_msgs::FAULT_COUNT_SLOTS],
         state: ExecutorState::Running.as_u8(),
         fault_code: 0,
         hold_reason: 0,
+        fault_reaction: 0,
     }
 }
 

@@ -22,22 +22,23 @@ fn run(cli: &Cli) -> Result<(), Box<dyn std::error::Error>> {
         .iter()
         .filter(|s| s.replan_period_s >= horizon_s)
     {
-        eprintln!(
+        sg_ipc::say!(
             "sg-mode-planner: warning: stage {} replans every {} s, not within the action \
              horizon of {horizon_s} s: the executor will hold between plans",
-            stage.name, stage.replan_period_s
+            stage.name,
+            stage.replan_period_s
         );
     }
     let started = cli.ipc.start(setup.process.iceoryx2_prefix.as_deref())?;
     let mut service =
         PlannerService::create(&started.context, &setup, task, cli.service_options())?;
-    eprintln!(
+    sg_ipc::say!(
         "sg-mode-planner: ready ({}, {} stages)",
         task_path.display(),
         service.planner().task().stages.len()
     );
     let c = service.run(&started.shutdown)?;
-    eprintln!(
+    sg_ipc::say!(
         "sg-mode-planner: {} estimates ({} invalid), {} cycles, {} actions, {} without a mode, \
          longest cycle {:.1} ms",
         c.estimates,

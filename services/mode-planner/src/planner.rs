@@ -205,6 +205,8 @@ impl Planner {
             cycle.retraction = self.last_action.take().map(|last| HfvcAction {
                 stamp_ns: estimate.stamp_ns,
                 based_on_estimate_seq: estimate.seq,
+                estimate_object_pose_in_plane: estimate.object_pose_in_plane,
+                estimate_hand_pose_in_plane: estimate.hand_pose_in_plane,
                 valid_for_ns: 1,
                 ..last
             });
@@ -309,6 +311,8 @@ impl Planner {
             seq: 0,
             stamp_ns: estimate.stamp_ns,
             based_on_estimate_seq: estimate.seq,
+            estimate_object_pose_in_plane: estimate.object_pose_in_plane,
+            estimate_hand_pose_in_plane: estimate.hand_pose_in_plane,
             valid_for_ns: self.options.valid_for_ns,
             psi: s.psi,
             characteristic_length_m: self.task.characteristic_length_m,

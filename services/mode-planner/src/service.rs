@@ -186,7 +186,7 @@ impl PlannerService {
         if estimate.validate().is_err() {
             self.counters.invalid_estimates += 1;
             if self.counters.invalid_estimates == 1 {
-                eprintln!(
+                sg_ipc::say!(
                     "sg-mode-planner: ignoring invalid estimates (first: seq {})",
                     estimate.seq
                 );
@@ -324,18 +324,20 @@ impl PlannerService {
         let stages = &self.planner.task().stages;
         let name = |i: usize| stages.get(i).map_or("-", |s| s.name.as_str());
         match cycle.event {
-            StageEvent::Started { stage } => eprintln!(
+            StageEvent::Started { stage } => sg_ipc::say!(
                 "sg-mode-planner: stage {stage} ({}) started at estimate {}",
                 name(stage),
                 cycle.based_on_estimate_seq
             ),
-            StageEvent::Advanced { completed, stage } => eprintln!(
+            StageEvent::Advanced { completed, stage } => sg_ipc::say!(
                 "sg-mode-planner: stage {completed} ({}) done; stage {stage} ({}) started",
                 name(completed),
                 name(stage)
             ),
-            StageEvent::Done => eprintln!("sg-mode-planner: task done ({} stages)", stages.len()),
-            StageEvent::TimedOut { stage } => eprintln!(
+            StageEvent::Done => {
+                sg_ipc::say!("sg-mode-planner: task done ({} stages)", stages.len())
+            }
+            StageEvent::TimedOut { stage } => sg_ipc::say!(
                 "sg-mode-planner: stage {stage} ({}) timed out: task failed",
                 name(stage)
             ),
@@ -344,7 +346,7 @@ impl PlannerService {
         let key = (cycle.status, cycle.mode(), cycle.stage);
         if self.options.verbose || self.last_logged.as_ref() != Some(&key) {
             let detail = cycle.detail.as_deref().unwrap_or("");
-            eprintln!(
+            sg_ipc::say!(
                 "sg-mode-planner: stage {} {:?} mode {} psi {:.4} in {:.1} ms {detail}",
                 cycle.stage,
                 cycle.status,

@@ -53,6 +53,16 @@ pub struct EstimatorSettings {
     /// Blend of external pose measurements (default gain 0.1; used only when measurements are
     /// offered).
     pub blend: Blend,
+    /// Resuming after a restart ([`Estimator::resume`]): the newest action may be at most this
+    /// old, by the first arm state's stamp (ns, default 2 s: a restart with back-off, well
+    /// inside the executor's hold grace).
+    pub resume_max_age_ns: u64,
+    /// Resuming: the measured hand may be at most this far from the hand pose of the action's
+    /// estimate (m, default 10 mm; the hand holds still while the estimator is away, so a
+    /// larger offset means the world moved on without it).
+    pub resume_max_hand_offset_m: f64,
+    /// Resuming: the same for the hand's angle (rad, default 0.1).
+    pub resume_max_hand_offset_rad: f64,
 }
 
 impl Default for EstimatorSettings {
@@ -65,6 +75,9 @@ impl Default for EstimatorSettings {
             priority: Priority::EnvironmentFirst,
             history: 1024,
             blend: Blend::default(),
+            resume_max_age_ns: 2_000_000_000,
+            resume_max_hand_offset_m: 0.01,
+            resume_max_hand_offset_rad: 0.1,
         }
     }
 }
@@ -122,6 +135,64 @@ pub enum Refused {
     /// A measurement arrived but fusion is off.
     #[error("measurement fusion is off")]
     FusionOff,
+}
+
+/// A restart resumed from the newest action's estimate ([`Estimator::resume`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Resumed {
+    /// The action whose estimate it resumed from.
+    pub action_seq: u64,
+    /// That estimate's `seq`; the next estimates count on from it.
+    pub estimate_seq: u64,
+    /// The object pose resumed from (task plane).
+    pub world_from_object: Pose2,
+    /// How far the measured hand is from that estimate's hand (m, rad): the motion the first
+    /// update integrates through the action's mode.
+    pub hand_offset_m: f64,
+    /// The same for the angle (rad).
+    pub hand_offset_rad: f64,
+    /// How old the action was at the first arm state (ns).
+    pub age_ns: u64,
+}
+
+/// Why a restart did not resume ([`Estimator::resume`]); the estimator then starts from the
+/// task's initial pose.
+#[derive(Debug, Clone, Copy, PartialEq, Error)]
+#[non_exhaustive]
+pub enum NotResumed {
+    /// The estimator has already integrated states: it is not starting.
+    #[error("the estimator is already running")]
+    AlreadyRunning,
+    /// The action fails `validate()`.
+    #[error("the newest action is invalid: {0}")]
+    InvalidAction(MsgError),
+    /// The arm state fails `validate()`.
+    #[error("the first arm state is invalid: {0}")]
+    InvalidState(MsgError),
+    /// The action is older than `resume_max_age_ns`.
+    #[error("the newest action is {:.3} s old (at most {:.3} s)", *age_ns as f64 * 1e-9, *max_ns as f64 * 1e-9)]
+    TooOld {
+        /// Its age at the first state.
+        age_ns: u64,
+        /// The bound.
+        max_ns: u64,
+    },
+    /// The measured hand is too far from the action's estimate's hand.
+    #[error(
+        "the measured hand is {:.1} mm / {:.3} rad from the hand of the newest action's estimate \
+         (at most {:.1} mm / {:.3} rad)",
+        offset_m * 1e3, offset_rad, max_m * 1e3, max_rad
+    )]
+    HandMoved {
+        /// Distance (m).
+        offset_m: f64,
+        /// Angle (rad).
+        offset_rad: f64,
+        /// Bound (m).
+        max_m: f64,
+        /// Bound (rad).
+        max_rad: f64,
+    },
 }
 
 /// What the estimator counted since it started.
@@ -269,6 +340,89 @@ impl<M: SceneModel> Estimator<M> {
         &self.model
     }
 
+    /// Resumes a restarted estimator from the estimate the newest action was planned from
+    /// (`HfvcAction::estimate_object_pose_in_plane` at `estimate_hand_pose_in_plane`): the
+    /// estimator's own topic loses its last sample with the process that published it, but
+    /// the planner's action outlives it. Call it before the first [`Estimator::update`], with
+    /// that first arm state; the action becomes the active mode, and the update then moves the
+    /// object through that mode's kinematics from the estimate's hand pose to the measured
+    /// one. Resumes only when the action is recent (`resume_max_age_ns`) and the measured hand
+    /// is near the estimate's (`resume_max_hand_offset_*`).
+    ///
+    /// # Errors
+    /// [`NotResumed`] saying why; the estimator is unchanged (it starts from the task's initial
+    /// pose).
+    pub fn resume(&mut self, action: &HfvcAction, arm: &ArmState) -> Result<Resumed, NotResumed> {
+        if self.last.is_some() {
+            return Err(NotResumed::AlreadyRunning);
+        }
+        action.validate().map_err(NotResumed::InvalidAction)?;
+        arm.validate().map_err(NotResumed::InvalidState)?;
+        let age_ns = arm.stamp_ns.saturating_sub(action.stamp_ns);
+        let max_ns = self.settings.resume_max_age_ns;
+        if age_ns > max_ns {
+            return Err(NotResumed::TooOld { age_ns, max_ns });
+        }
+        let pose = |p: [f64; 3]| Pose2::new(p[2], sg_geometry::Vector2::new(p[0], p[1]));
+        let estimate_hand = pose(action.estimate_hand_pose_in_plane);
+        let measured_hand = self.hand_in_plane(arm);
+        let offset_m = (measured_hand.translation - estimate_hand.translation).norm();
+        let offset_rad = crate::se2::body_displacement(&estimate_hand, &measured_hand)
+            .z
+            .abs();
+        let s = &self.settings;
+        if !(offset_m <= s.resume_max_hand_offset_m && offset_rad <= s.resume_max_hand_offset_rad) {
+            return Err(NotResumed::HandMoved {
+                offset_m,
+                offset_rad,
+                max_m: s.resume_max_hand_offset_m,
+                max_rad: s.resume_max_hand_offset_rad,
+            });
+        }
+        // validate() passed; an action the estimator refuses leaves the mode unknown.
+        let _ = self.offer_action(action);
+        self.world_from_object = pose(action.estimate_object_pose_in_plane);
+        self.seq = action.based_on_estimate_seq;
+        // The planner built its scene from that estimate with the same builder: its contacts
+        // are the ones the action's letters name.
+        let object = self.world_from_object;
+        let contacts = self
+            .scene_at(&object, &estimate_hand)
+            .map(|s| s.contacts)
+            .unwrap_or_default();
+        self.history.push(action.based_on_estimate_seq, contacts);
+        // A stamp just before the state's, so the first update integrates from here.
+        self.last = Some(LastState {
+            seq: 0,
+            stamp_ns: arm.stamp_ns.saturating_sub(1),
+            world_from_hand: estimate_hand,
+        });
+        self.cached = None;
+        Ok(Resumed {
+            action_seq: action.seq,
+            estimate_seq: action.based_on_estimate_seq,
+            world_from_object: self.world_from_object,
+            hand_offset_m: offset_m,
+            hand_offset_rad: offset_rad,
+            age_ns,
+        })
+    }
+
+    /// Whether an arm state has been integrated yet (a resume is only possible before).
+    pub fn has_started(&self) -> bool {
+        self.last.is_some()
+    }
+
+    /// The measured hand pose of `arm` in the task plane.
+    fn hand_in_plane(&self, arm: &ArmState) -> Pose2 {
+        let base_from_tool = ToolPose {
+            position_m_in_base: arm.position_m_in_base,
+            orientation_wxyz_in_base: arm.orientation_wxyz_in_base,
+        }
+        .to_isometry();
+        self.plane.project(&base_from_tool).0
+    }
+
     /// Offers the newest `HfvcAction`: a valid action with a new `seq` or stamp becomes the
     /// active mode (its letters bound as `crate::active` says). An action's horizon does not
     /// matter here: after it the executor holds, and the mode stays the best guess.
@@ -360,12 +514,7 @@ impl<M: SceneModel> Estimator<M> {
                 });
             }
         }
-        let base_from_tool = ToolPose {
-            position_m_in_base: arm.position_m_in_base,
-            orientation_wxyz_in_base: arm.orientation_wxyz_in_base,
-        }
-        .to_isometry();
-        let world_from_hand = self.plane.project(&base_from_tool).0;
+        let world_from_hand = self.hand_in_plane(arm);
         let (rule, substeps, max_residual) = match self.last {
             Some(last) => self.integrate(&last.world_from_hand, &world_from_hand),
             None => (self.rule_at_rest(), 0, 0.0),

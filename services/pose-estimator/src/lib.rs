@@ -86,7 +86,8 @@ pub mod task_model;
 
 pub use active::MotionRule;
 pub use estimator::{
-    ActionOutcome, Counters, Estimator, EstimatorSettings, Refused, SettingsError, Skip, Update,
+    ActionOutcome, Counters, Estimator, EstimatorSettings, NotResumed, Refused, Resumed,
+    SettingsError, Skip, Update,
 };
 pub use model::{ContactScene, SceneContact, SceneModel, SceneModelError};
 pub use service::{CreateError, EstimatorService, ServiceOptions, StepError};

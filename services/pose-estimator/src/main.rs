@@ -17,6 +17,7 @@ fn main() -> ExitCode {
 }
 
 fn run(cli: &Cli) -> Result<(), Box<dyn std::error::Error>> {
+    sg_ipc::logging::init("sg-pose-estimator");
     let setup = sg_config::load_robot_setup(&cli.setup)?;
     let task_path = cli.task.clone().unwrap_or(setup.process.task_file.clone());
     let task = sg_task::load_task(&task_path)?;
@@ -34,8 +35,8 @@ fn run(cli: &Cli) -> Result<(), Box<dyn std::error::Error>> {
     let estimator = Estimator::new(TaskModel::new(task), plane, settings, fusion)?;
     let started = cli.ipc.start(setup.process.iceoryx2_prefix.as_deref())?;
     let mut service = EstimatorService::create(&started.context, estimator, cli.service_options())?;
-    eprintln!("sg-pose-estimator: ready");
+    sg_ipc::say!("sg-pose-estimator: ready");
     let counters = service.run(&started.shutdown)?;
-    eprintln!("{}", summary_line(&counters));
+    sg_ipc::say!("{}", summary_line(&counters));
     Ok(())
 }

@@ -29,6 +29,10 @@ pub const NODE_NAME: &str = "sg-pose-estimator";
 /// How often the publisher refreshes its connections while idle (a late subscriber then gets
 /// the history sample).
 const CONNECTION_REFRESH: Duration = Duration::from_millis(10);
+/// How long a starting estimator waits for the newest action (the planner's history sample,
+/// delivered when its publisher next refreshes its connections, every 10 ms) before it
+/// integrates the first arm state: a restarted estimator resumes from that action's estimate.
+pub const RESUME_WAIT: Duration = Duration::from_millis(50);
 
 /// How the service runs.
 #[derive(Debug, Clone, PartialEq, Eq)]
@@ -106,6 +110,9 @@ pub struct EstimatorService<M> {
     logged: Option<(String, u32)>,
     skip_logged: bool,
     last_refresh: Option<Instant>,
+    /// The newest valid action seen, for a resume at the first arm state.
+    newest_action: Option<HfvcAction>,
+    created: Instant,
     // Last: the ports above drop before their node.
     _measurement_port: Option<TopicPort<ObjectEstimate, ipc::Service>>,
     _node: Node<ipc::Service>,
@@ -145,6 +152,8 @@ impl<M: SceneModel> EstimatorService<M> {
             logged: None,
             skip_logged: false,
             last_refresh: None,
+            newest_action: None,
+            created: Instant::now(),
             _measurement_port: measurement_port,
             _node: node,
         })
@@ -168,6 +177,9 @@ impl<M: SceneModel> EstimatorService<M> {
     pub fn step(&mut self) -> Result<StepReport, StepError> {
         let mut report = StepReport::default();
         if let Some(action) = newest(&self.action_sub)? {
+            if action.validate().is_ok() {
+                self.newest_action = Some(action);
+            }
             report.new_action = self.estimator.offer_action(&action) == Ok(ActionOutcome::Accepted);
             if report.new_action {
                 self.log_mode();
@@ -179,6 +191,13 @@ impl<M: SceneModel> EstimatorService<M> {
             // A refused measurement is counted by the estimator.
             let _ = self.estimator.offer_measurement(&measurement);
         }
+        if !self.estimator.has_started()
+            && self.newest_action.is_none()
+            && self.created.elapsed() < RESUME_WAIT
+        {
+            // The first arm state waits (in the topic) for the planner's newest action.
+            return Ok(report);
+        }
         let Some(arm) = newest(&self.arm_sub)? else {
             return Ok(report);
         };
@@ -187,6 +206,9 @@ impl<M: SceneModel> EstimatorService<M> {
             return Ok(report);
         }
         self.last_offered = Some(id);
+        if !self.estimator.has_started() {
+            self.start_or_resume(&arm);
+        }
         match self.estimator.update(&arm) {
             Ok(update) => {
                 ports::send(&self.estimate_pub, update.estimate)?;
@@ -195,7 +217,7 @@ impl<M: SceneModel> EstimatorService<M> {
             Err(skip) => {
                 if !self.skip_logged {
                     self.skip_logged = true;
-                    eprintln!("sg-pose-estimator: skipped an arm state: {skip} (logged once)");
+                    sg_ipc::say!("sg-pose-estimator: skipped an arm state: {skip} (logged once)");
                 }
                 report.skipped = Some(skip);
             }
@@ -238,15 +260,45 @@ impl<M: SceneModel> EstimatorService<M> {
         }
     }
 
+    /// The first arm state: resume from the newest action's estimate when it is recent and
+    /// the hand is where it was, else start from the task's initial pose (and say which).
+    fn start_or_resume(&mut self, arm: &ArmState) {
+        let Some(action) = self.newest_action else {
+            tracing::info!("starting from the task's initial object pose (no action yet)");
+            return;
+        };
+        match self.estimator.resume(&action, arm) {
+            Ok(r) => tracing::info!(
+                "resumed from the estimate of action {} (estimate {}, {:.3} s old): object at \
+                 ({:.2}, {:.2}) mm, {:.2}°; the hand moved {:.2} mm / {:.3} rad since",
+                r.action_seq,
+                r.estimate_seq,
+                r.age_ns as f64 * 1e-9,
+                r.world_from_object.translation.x * 1e3,
+                r.world_from_object.translation.y * 1e3,
+                r.world_from_object.theta.to_degrees(),
+                r.hand_offset_m * 1e3,
+                r.hand_offset_rad
+            ),
+            Err(why) => tracing::warn!(
+                "not resuming from the newest action's estimate: {why}; starting from the \
+                 task's initial object pose"
+            ),
+        }
+        self.log_mode();
+    }
+
     fn log_mode(&mut self) {
         let Some(active) = self.estimator.active() else {
             return;
         };
         let now = (active.mode.to_string(), active.stage);
         if self.options.log_modes && self.logged.as_ref() != Some(&now) {
-            eprintln!(
+            sg_ipc::say!(
                 "sg-pose-estimator: mode {} stage {} (action {})",
-                now.0, now.1, active.action_seq
+                now.0,
+                now.1,
+                active.action_seq
             );
         }
         self.logged = Some(now);

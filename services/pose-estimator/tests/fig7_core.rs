@@ -262,3 +262,119 @@ fn a_measurement_pulls_the_estimate_when_fusion_is_on() {
     };
     assert!(Estimator::new(block(), plane(), zero_step, false).is_err());
 }
+
+/// The hand on the circle through the finger when the block has pivoted by `phi` about its
+/// left corner.
+fn pivot_hand(phi: f64) -> Pose2 {
+    let corner = Vector2::new(-HALF, 0.0);
+    let finger0 = Vector2::new(0.0, 2.0 * HALF);
+    Pose2::new(
+        0.0,
+        corner + nalgebra::Rotation2::new(phi) * (finger0 - corner),
+    )
+}
+
+/// The action the planner would publish from estimate `e` of the pivoting block: mode "ff"
+/// (the lifted corner is no longer a contact), stamped with it.
+fn action_from(e: &ObjectEstimate, seq: u64) -> sg_msgs::HfvcAction {
+    let mut a = action(seq, "ff", e.seq, 0);
+    a.stamp_ns = e.stamp_ns;
+    a.estimate_object_pose_in_plane = e.object_pose_in_plane;
+    a.estimate_hand_pose_in_plane = e.hand_pose_in_plane;
+    a
+}
+
+#[test]
+fn a_restarted_estimator_resumes_from_the_newest_actions_estimate() {
+    // The first estimator pivots the block to 0.2 rad; the planner's last action was planned
+    // from its estimate at 0.15 rad; the estimator dies; the hand goes on to 0.16 rad.
+    let mut first = estimator(block(), coarse());
+    first.update(&arm(1, &pivot_hand(0.0))).expect("first");
+    first
+        .offer_action(&action(1, "sff", 1, 0))
+        .expect("accepted");
+    let mut basis = None;
+    for k in 1..=150u64 {
+        let update = first
+            .update(&arm(k + 1, &pivot_hand(0.001 * k as f64)))
+            .expect("update");
+        basis = Some(update.estimate);
+    }
+    let basis = basis.expect("estimates");
+    let planned = action_from(&basis, 7);
+    let next = arm(300, &pivot_hand(0.16));
+    let continued = first.update(&next).expect("the first estimator goes on");
+
+    let mut restarted = estimator(block(), coarse());
+    let resumed = restarted
+        .resume(&planned, &next)
+        .expect("recent and consistent");
+    assert_eq!((resumed.action_seq, resumed.estimate_seq), (7, basis.seq));
+    assert!((resumed.world_from_object.theta - 0.15).abs() < 1e-3);
+    let hand_gap = (pivot_hand(0.16).translation - pivot_hand(0.15).translation).norm();
+    assert!((resumed.hand_offset_m - hand_gap).abs() < 1e-12);
+    let update = restarted
+        .update(&next)
+        .expect("integrates the hand's last motion");
+    assert_eq!(update.rule, MotionRule::Kinematic);
+    assert_eq!(update.estimate.seq, basis.seq + 1, "seq counts on");
+    assert_eq!(update.estimate.mode_str(), "ff");
+    let got = object(&update.estimate);
+    let want = object(&continued.estimate);
+    assert!(
+        (got.translation - want.translation).norm() < 1e-4 && (got.theta - want.theta).abs() < 1e-3,
+        "resumed {got:?} against the estimator that never stopped {want:?}"
+    );
+    assert!((got.theta - 0.16).abs() < 2e-3, "{}", got.theta);
+    // Once started, there is nothing to resume.
+    assert_eq!(
+        restarted.resume(&planned, &next),
+        Err(sg_pose_estimator::NotResumed::AlreadyRunning)
+    );
+}
+
+#[test]
+fn a_stale_or_inconsistent_action_is_not_resumed_from() {
+    let basis = ObjectEstimate {
+        seq: 40,
+        stamp_ns: common::stamp(40),
+        object_pose_in_plane: [-0.002, 0.055, 0.1],
+        hand_pose_in_plane: [
+            pivot_hand(0.1).translation.x,
+            pivot_hand(0.1).translation.y,
+            0.0,
+        ],
+        stage: 0,
+        mode: [0; sg_msgs::MAX_MODE_LEN],
+        mode_len: 0,
+    };
+    let planned = action_from(&basis, 3);
+    // 2.5 s later: too old.
+    let mut late = arm(40, &pivot_hand(0.1));
+    late.stamp_ns = basis.stamp_ns + 2_500_000_000;
+    let mut e = estimator(block(), coarse());
+    let why = e.resume(&planned, &late).expect_err("too old");
+    assert_eq!(
+        why.to_string(),
+        "the newest action is 2.500 s old (at most 2.000 s)"
+    );
+    // The hand 2 cm away: the world moved on without the estimator.
+    let moved = arm(
+        41,
+        &at(
+            pivot_hand(0.1).translation.x + 0.02,
+            pivot_hand(0.1).translation.y,
+        ),
+    );
+    let why = e.resume(&planned, &moved).expect_err("hand moved");
+    assert!(
+        why.to_string().starts_with("the measured hand is 20.0 mm"),
+        "{why}"
+    );
+    // Refused resumes leave the estimator at the task's initial pose.
+    let update = e.update(&moved).expect("first state");
+    assert_eq!(
+        object(&update.estimate),
+        Pose2::new(0.0, Vector2::new(0.0, HALF))
+    );
+}

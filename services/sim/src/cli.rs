@@ -106,14 +106,15 @@ pub fn run(cli: &Cli) -> Result<RunSummary, CliError> {
     let started = cli.ipc.start(setup.process.iceoryx2_prefix.as_deref())?;
     let cleanup = started.cleanup;
     if cleanup.removed > 0 || cleanup.failed > 0 {
-        eprintln!(
+        sg_ipc::say!(
             "sg-sim: removed the resources of {} dead node(s) ({} could not be removed)",
-            cleanup.removed, cleanup.failed
+            cleanup.removed,
+            cleanup.failed
         );
     }
     let pacing = config.pacing;
     let mut service = SimService::create(&started.context, config)?;
-    eprintln!(
+    sg_ipc::say!(
         "sg-sim: ready ({}, prefix {}, {} Hz)",
         match pacing {
             Pacing::Lockstep => "lockstep",
@@ -123,7 +124,7 @@ pub fn run(cli: &Cli) -> Result<RunSummary, CliError> {
         setup.rates.servo_hz
     );
     let summary = service.run(&started.shutdown, cli.max_ticks)?;
-    eprintln!("sg-sim: {}", describe(&summary));
+    sg_ipc::say!("sg-sim: {}", describe(&summary));
     Ok(summary)
 }
 
@@ -131,8 +132,14 @@ pub fn run(cli: &Cli) -> Result<RunSummary, CliError> {
 pub fn describe(summary: &RunSummary) -> String {
     let c = &summary.counters;
     let mut line = format!(
-        "stopped at tick {} (rejected commands {}, stale answers {}, failed solves {}, idle ticks {})",
-        summary.last_tick, c.rejected_commands, c.stale_answers, c.failed_solves, c.idle_ticks
+        "stopped at tick {} (rejected commands {}, stale answers {}, failed solves {} of which \
+         {} implausible steps, idle ticks {})",
+        summary.last_tick,
+        c.rejected_commands,
+        c.stale_answers,
+        c.failed_solves,
+        c.implausible_steps,
+        c.idle_ticks
     );
     let (a, b) = (summary.object_start, summary.object_end);
     line.push_str(&format!(

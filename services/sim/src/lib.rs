@@ -4,6 +4,7 @@
 //! - [`bodies`]: object polygon, environment segments, hand geometry, from a `SimWorld`;
 //! - [`contact`]: feature pairs, contact points, normals and gaps;
 //! - [`qp`]: the tick's convex QP and the clarabel call;
+//! - [`step_check`]: the physics check every step's solution passes before it is applied;
 //! - [`simulator`]: [`Simulator`], the stiff flange, the tip spring and the step;
 //! - [`mode_window`]: the windowed per-contact mode letters (ground truth);
 //! - [`ft_sensor`], [`rng`]: the simulated FT sensor and its seeded noise;
@@ -48,6 +49,7 @@ pub mod qp;
 pub mod rng;
 pub mod service;
 pub mod simulator;
+pub mod step_check;
 pub mod trace;
 pub mod truth;
 

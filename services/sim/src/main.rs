@@ -9,11 +9,12 @@ use clap::Parser;
 use sg_sim::cli::{self, Cli};
 
 fn main() -> ExitCode {
+    sg_ipc::logging::init("sg-sim");
     let args = Cli::parse();
     match cli::run(&args) {
         Ok(_) => ExitCode::SUCCESS,
         Err(e) => {
-            eprintln!("sg-sim: {e}");
+            sg_ipc::say!("sg-sim: {e}");
             ExitCode::FAILURE
         }
     }

@@ -139,8 +139,11 @@ pub struct ServiceCounters {
     pub rejected_commands: u64,
     /// Lockstep: commands that answered a state other than the latest (dropped).
     pub stale_answers: u64,
-    /// Ticks whose QP failed (the world did not advance).
+    /// Ticks whose QP failed or whose solution failed the physics check (the world did not
+    /// advance).
     pub failed_solves: u64,
+    /// Of those, ticks whose solution failed the physics check (`sg_sim::step_check`).
+    pub implausible_steps: u64,
     /// Real time: ticks that found no fresh command (the flange held).
     pub idle_ticks: u64,
 }
@@ -178,7 +181,6 @@ pub struct SimService {
     status: DriverStatus,
     counters: ServiceCounters,
     reject_logged: bool,
-    failure_logged: bool,
     trace: Option<TraceWriter>,
     stats: LoopStats,
     object_start: [f64; 3],
@@ -221,7 +223,6 @@ impl SimService {
             status: DriverStatus::Running,
             counters: ServiceCounters::default(),
             reject_logged: false,
-            failure_logged: false,
             trace,
             stats: LoopStats::new(),
             object_start,
@@ -288,12 +289,23 @@ impl SimService {
         let report = self.sim.step();
         if report.solver_status == SolverStatus::Failed {
             self.counters.failed_solves += 1;
-            if !self.failure_logged {
-                self.failure_logged = true;
-                eprintln!(
-                    "sg-sim: the QP failed at tick {}; the world holds (logged once)",
-                    report.tick
-                );
+            let n = self.counters.failed_solves;
+            if report.rejection.is_some() {
+                self.counters.implausible_steps += 1;
+            }
+            // Every failure is counted; the first ten and then every 1000th are logged.
+            if n <= 10 || n.is_multiple_of(1000) {
+                match &report.rejection {
+                    Some(why) => tracing::warn!(
+                        "tick {}: the step's solution failed the physics check ({why}); not \
+                         applied, the world holds ({n} failed so far)",
+                        report.tick
+                    ),
+                    None => tracing::warn!(
+                        "tick {}: the QP failed; the world holds ({n} failed so far)",
+                        report.tick
+                    ),
+                }
             }
         }
         self.publish()?;
@@ -388,7 +400,7 @@ impl SimService {
             self.counters.rejected_commands += 1;
             if !self.reject_logged {
                 self.reject_logged = true;
-                eprintln!(
+                sg_ipc::say!(
                     "sg-sim: rejected ArmCommand seq {}: {e}; the flange holds (logged once)",
                     command.seq
                 );

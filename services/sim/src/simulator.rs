@@ -32,9 +32,11 @@
 //! Known artifacts (ARCHITECTURE.md §5): a sliding contact lifts off by `μ·slip` per step
 //! (bounded, the next step closes it); letters are therefore classified over a window
 //! ([`crate::mode_window`]); slip is measured at the contact point, including a round finger's
-//! rotation. When the solver fails the object and the tip stay where they are, the tick is
-//! reported as [`SolverStatus::Failed`] and the simulator keeps running (the flange still
-//! follows its command).
+//! rotation. When the solver fails, or its solution fails the physics check of
+//! [`crate::step_check`] (KKT, no new penetration, bounded motion and forces), the object and
+//! the tip stay where they are, the tick is reported as [`SolverStatus::Failed`] (with the
+//! check's reason in [`TickReport::rejection`]) and the simulator keeps running (the flange
+//! still follows its command).
 
 use sg_config::SimWorld;
 use sg_geometry::{Pose2, Vector2, contact_screw};
@@ -44,7 +46,8 @@ use crate::bodies::Bodies;
 use crate::contact::{self, ContactFeature, ContactGeometry};
 use crate::ft_sensor::{FtReading, FtSensorModel};
 use crate::mode_window::{ModeWindow, TickSample};
-use crate::qp::{self, ConstraintRow, QpQuality, StepProblem, VARIABLES};
+use crate::qp::{self, ConstraintRow, QpQuality, StepProblem, StepSolution, VARIABLES};
+use crate::step_check::{self, Implausible, StepBounds, StepLoad};
 
 /// Translational quasi-dynamic damping of the object (N/m), see the module docs.
 pub const OBJECT_DAMPING_N_PER_M: f64 = 2500.0;
@@ -96,6 +99,9 @@ pub struct TickReport {
     pub world_from_tip: Pose2,
     /// `world_from_flange` after the step.
     pub world_from_flange: Pose2,
+    /// The target the flange moved toward in the step (the command's, or the flange itself
+    /// when holding).
+    pub world_from_flange_target: Pose2,
     /// The flange's planar twist over the step `[v_x, v_y, ω]` in the world (m/s, rad/s).
     pub flange_twist_in_world: [f64; 3],
     /// The contacts of the step's QP, environment first, then hand.
@@ -106,6 +112,9 @@ pub struct TickReport {
     pub spring_wrench_in_flange: [f64; 3],
     /// The FT sensor's reading (spring wrench plus bias and noise).
     pub ft: FtReading,
+    /// Why the QP's solution was not applied, when it failed the physics check (the tick is
+    /// then `SolverStatus::Failed`).
+    pub rejection: Option<Implausible>,
 }
 
 impl TickReport {
@@ -140,6 +149,8 @@ pub struct Simulator {
     window: ModeWindow,
     ft: FtSensorModel,
     report: TickReport,
+    /// Steps whose solution failed the physics check since the start.
+    rejected_steps: u64,
 }
 
 /// `a` wrapped into `[−π, π]`.
@@ -153,6 +164,14 @@ fn point_displacement(dq: &[f64], r: &Vector2<f64>) -> Vector2<f64> {
     match dq {
         [dx, dy, dtheta] => Vector2::new(dx - dtheta * r.y, dy + dtheta * r.x),
         _ => Vector2::zeros(),
+    }
+}
+
+/// `p` displaced by the world-frame `δq = [δx, δy, δθ]` of a step.
+fn advanced(p: &Pose2, dq: &[f64]) -> Pose2 {
+    match dq {
+        [dx, dy, dtheta] => Pose2::new(p.theta + dtheta, p.translation + Vector2::new(*dx, *dy)),
+        _ => *p,
     }
 }
 
@@ -203,6 +222,7 @@ impl Simulator {
                 world_from_object,
                 world_from_tip,
                 world_from_flange: world_from_tip,
+                world_from_flange_target: world_from_tip,
                 flange_twist_in_world: [0.0; 3],
                 contacts: Vec::new(),
                 solver_status: SolverStatus::Solved,
@@ -211,7 +231,9 @@ impl Simulator {
                     force_n_in_tool: [0.0; 3],
                     torque_n_m_in_tool: [0.0; 3],
                 },
+                rejection: None,
             },
+            rejected_steps: 0,
         };
         sim.report = sim.initial_report();
         Ok(sim)
@@ -225,6 +247,11 @@ impl Simulator {
     /// Steps taken so far.
     pub fn tick(&self) -> u64 {
         self.report.tick
+    }
+
+    /// Steps whose QP solution failed the physics check (not applied) since the start.
+    pub fn rejected_steps(&self) -> u64 {
+        self.rejected_steps
     }
 
     /// The simulation time step (s).
@@ -287,15 +314,23 @@ impl Simulator {
         let contacts =
             contact::candidates(&self.bodies, &self.world_from_object, &self.world_from_tip);
         let problem = self.problem(&contacts);
+        let mut rejection = None;
         let (reports, status) = match qp::solve(&problem) {
-            Ok(solution) => {
-                let reports = self.apply(&contacts, &solution.x, &solution.duals, tick);
-                let status = match solution.quality {
-                    QpQuality::Solved => SolverStatus::Solved,
-                    QpQuality::AlmostSolved => SolverStatus::AlmostSolved,
-                };
-                (reports, status)
-            }
+            Ok(solution) => match self.check(&contacts, &problem, &solution, &flange_before) {
+                Ok(()) => {
+                    let reports = self.apply(&contacts, &solution.x, &solution.duals, tick);
+                    let status = match solution.quality {
+                        QpQuality::Solved => SolverStatus::Solved,
+                        QpQuality::AlmostSolved => SolverStatus::AlmostSolved,
+                    };
+                    (reports, status)
+                }
+                Err(why) => {
+                    self.rejected_steps += 1;
+                    rejection = Some(why);
+                    (self.unloaded(&contacts), SolverStatus::Failed)
+                }
+            },
             Err(_) => (self.unloaded(&contacts), SolverStatus::Failed),
         };
         let spring = self.spring_wrench_in_flange();
@@ -304,13 +339,78 @@ impl Simulator {
             world_from_object: self.world_from_object,
             world_from_tip: self.world_from_tip,
             world_from_flange: flange,
+            world_from_flange_target: self.flange_target,
             flange_twist_in_world,
             contacts: reports,
             solver_status: status,
             spring_wrench_in_flange: spring,
             ft: self.ft.measure(spring),
+            rejection,
         };
         &self.report
+    }
+
+    /// The physics check of a step's solution ([`crate::step_check`]), before it is applied.
+    fn check(
+        &self,
+        contacts: &[ContactGeometry],
+        problem: &StepProblem,
+        solution: &StepSolution,
+        flange_before: &Pose2,
+    ) -> Result<(), Implausible> {
+        step_check::kkt(problem, solution)?;
+        let (dq_object, dq_tip) = solution.x.split_at(3);
+        let object = &self.bodies.object;
+        let weight_n = object.mass_kg.unwrap_or(0.0) * self.bodies.gravity_m_per_s2;
+        let flange = self.world_from_flange;
+        let tip = self.world_from_tip;
+        let new_object = advanced(&self.world_from_object, dq_object);
+        let new_tip = advanced(&tip, dq_tip);
+        let deflection_m = (flange.translation - tip.translation).norm();
+        let deflection_after_m = (flange.translation - new_tip.translation).norm();
+        let bounds = StepBounds::new(&StepLoad {
+            flange_step_m: (flange.translation - flange_before.translation).norm(),
+            flange_step_rad: wrap_angle(flange.theta - flange_before.theta).abs(),
+            deflection_m,
+            deflection_rad: wrap_angle(flange.theta - tip.theta).abs(),
+            spring_force_n: self.params.stiffness_n_per_m * deflection_m.max(deflection_after_m),
+            weight_n,
+            free_fall_m: weight_n / OBJECT_DAMPING_N_PER_M,
+            object_radius_m: object.radius_m,
+        });
+        bounds.check_motion("object", dq_object)?;
+        bounds.check_motion("tip", dq_tip)?;
+        let mut duals = solution.duals.iter();
+        let forces: Vec<(Vector2<f64>, Vector2<f64>)> = contacts
+            .iter()
+            .map(|c| {
+                let mut force = Vector2::zeros();
+                for g in Self::cone_edges(c) {
+                    force += g * duals.next().copied().unwrap_or(0.0);
+                }
+                (c.normal_into_object, force)
+            })
+            .collect();
+        bounds.check_forces(forces.into_iter())?;
+        let after = contact::candidates(&self.bodies, &new_object, &new_tip);
+        step_check::check_penetration(after.iter().enumerate().map(|(i, c)| {
+            // The pair's gap before the step, a candidate or not (a pair already deeper than
+            // the candidate window was not the step's doing).
+            let before = contacts
+                .iter()
+                .find(|b| b.feature == c.feature)
+                .copied()
+                .or_else(|| {
+                    contact::evaluate(
+                        &self.bodies,
+                        c.feature,
+                        &self.world_from_object,
+                        &self.world_from_tip,
+                    )
+                })
+                .map(|b| b.gap_m);
+            (i, c.gap_m, before)
+        }))
     }
 
     /// The tick-0 report: the contacts of the initial state, unloaded.
@@ -323,11 +423,13 @@ impl Simulator {
             world_from_object: self.world_from_object,
             world_from_tip: self.world_from_tip,
             world_from_flange: self.world_from_flange,
+            world_from_flange_target: self.flange_target,
             flange_twist_in_world: [0.0; 3],
             contacts: self.unloaded(&contacts),
             solver_status: SolverStatus::Solved,
             spring_wrench_in_flange: spring,
             ft: self.ft.measure(spring),
+            rejection: None,
         }
     }
 
@@ -411,14 +513,8 @@ impl Simulator {
         let (dq_object, dq_tip) = x.split_at(3);
         let before_object = self.world_from_object;
         let before_tip = self.world_from_tip;
-        let advance = |p: &Pose2, dq: &[f64]| match dq {
-            [dx, dy, dtheta] => {
-                Pose2::new(p.theta + dtheta, p.translation + Vector2::new(*dx, *dy))
-            }
-            _ => *p,
-        };
-        self.world_from_object = advance(&before_object, dq_object);
-        self.world_from_tip = advance(&before_tip, dq_tip);
+        self.world_from_object = advanced(&before_object, dq_object);
+        self.world_from_tip = advanced(&before_tip, dq_tip);
 
         let mut samples = Vec::with_capacity(contacts.len());
         let mut measured = Vec::with_capacity(contacts.len());

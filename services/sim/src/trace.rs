@@ -33,8 +33,12 @@ struct TraceLine {
     world_from_object: [f64; 3],
     world_from_tip: [f64; 3],
     world_from_flange: [f64; 3],
+    world_from_flange_target: [f64; 3],
     mode: String,
     solver_status: String,
+    /// Why the step's solution was not applied (the physics check), when it was not.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    rejection: Option<String>,
     ft_force_n_in_tool: [f64; 3],
     ft_torque_n_m_in_tool: [f64; 3],
     contacts: Vec<TraceContact>,
@@ -47,8 +51,10 @@ impl TraceLine {
             world_from_object: plane_pose(&report.world_from_object),
             world_from_tip: plane_pose(&report.world_from_tip),
             world_from_flange: plane_pose(&report.world_from_flange),
+            world_from_flange_target: plane_pose(&report.world_from_flange_target),
             mode: report.mode(),
             solver_status: format!("{:?}", report.solver_status),
+            rejection: report.rejection.map(|why| why.to_string()),
             ft_force_n_in_tool: report.ft.force_n_in_tool,
             ft_torque_n_m_in_tool: report.ft.torque_n_m_in_tool,
             contacts: report

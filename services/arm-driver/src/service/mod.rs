@@ -449,14 +449,14 @@ impl DriverService {
     fn log_changes(&mut self, before: &GateState, status: DriverStatus, robot: &RobotState) {
         let after = self.gate.state();
         if after != before {
-            eprintln!(
+            sg_ipc::say!(
                 "sg-arm-driver: gate {} -> {}",
                 describe_gate(before),
                 describe_gate(after)
             );
         }
         if self.logged_status != Some((status, robot.safety_mode)) {
-            eprintln!(
+            sg_ipc::say!(
                 "sg-arm-driver: status {status:?} (controller safety mode {:?}, robot mode {}, \
                  runtime state {})",
                 crate::safety::SafetyMode::from_code(robot.safety_mode),
@@ -466,7 +466,7 @@ impl DriverService {
             self.logged_status = Some((status, robot.safety_mode));
         }
         for message in self.rtde.take_text_messages() {
-            eprintln!("sg-arm-driver: controller says: {message}");
+            sg_ipc::say!("sg-arm-driver: controller says: {message}");
         }
     }
 

@@ -160,6 +160,18 @@ impl Child {
     pub fn output_done(&self) -> bool {
         self.readers.iter().all(JoinHandle::is_finished)
     }
+
+    /// The child's last output lines once its streams have ended (at most `timeout` after its
+    /// exit): the exit is reaped before the reader threads have read its last lines, and an
+    /// error message is what a failed start must show.
+    #[must_use]
+    pub fn final_tail(&self, timeout: std::time::Duration) -> Vec<String> {
+        let start = std::time::Instant::now();
+        while !self.output_done() && start.elapsed() < timeout {
+            std::thread::sleep(std::time::Duration::from_millis(2));
+        }
+        self.tail()
+    }
 }
 
 /// "exit status 1", "killed by SIGKILL", "exited cleanly".

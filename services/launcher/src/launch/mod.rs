@@ -88,6 +88,9 @@ pub struct LaunchArgs {
     /// Where the service binaries are (default: the directory of the running `sg`).
     #[arg(long, value_name = "DIR")]
     pub bin_dir: Option<PathBuf>,
+    /// Simulation: the simulator writes its truth trace (one JSON line per tick) to this file.
+    #[arg(long, value_name = "PATH")]
+    pub sim_trace: Option<PathBuf>,
 }
 
 fn seconds(flag: &str, value: f64) -> Result<Duration, String> {
@@ -116,18 +119,26 @@ pub fn run(args: &LaunchArgs) -> Result<String, String> {
     let ready_timeout = seconds("ready-timeout-s", args.ready_timeout_s)?;
     let grace = seconds("stop-grace-s", args.stop_grace_s)?;
     let simulated = setup.process.driver == Driver::Sim;
-    if (args.lockstep || args.realtime) && !simulated {
+    if (args.lockstep || args.realtime || args.sim_trace.is_some()) && !simulated {
         return Err(
-            "--lockstep and --realtime need the simulator (process.driver = \"sim\")".to_owned(),
+            "--lockstep, --realtime and --sim-trace need the simulator (process.driver = \"sim\")"
+                .to_owned(),
         );
     }
+    let world = setup.load_world().map_err(|e| e.to_string())?;
     // The world file's pacing unless a flag overrides it; the executor must know it (its clock).
     let lockstep = args.lockstep
         || (!args.realtime
-            && setup
-                .load_world()
-                .map_err(|e| e.to_string())?
+            && world
+                .as_ref()
                 .is_some_and(|w| w.mode == sg_config::SimMode::Lockstep));
+    // The planner's task and the simulator's world must describe the same bodies.
+    if let (Some(world), Some(world_path)) = (&world, &setup.process.world_file)
+        && let Ok(task) = sg_task::load_task(&setup.process.task_file)
+    {
+        sg_task::check_world_matches_task(&task, &setup.process.task_file, world, world_path)
+            .map_err(|e| e.to_string())?;
+    }
     let ctx = sg_ipc::IpcContext::resolve(
         args.iceoryx2_prefix.as_deref(),
         setup.process.iceoryx2_prefix.as_deref(),
@@ -140,6 +151,8 @@ pub fn run(args: &LaunchArgs) -> Result<String, String> {
             lockstep,
             plan_delay_ms: args.plan_delay_ms,
             prefix: ctx.prefix().map(str::to_owned),
+            supervisor_pid: Some(std::process::id()),
+            sim_trace: args.sim_trace.clone(),
         },
     );
     let bin_dir = match &args.bin_dir {
@@ -174,13 +187,14 @@ pub fn run(args: &LaunchArgs) -> Result<String, String> {
         until_done: args.until_done,
         timeout,
         with_truth: simulated,
+        end_on_fault: setup.process.on_executor_fault == sg_config::OnExecutorFault::EndRun,
     };
     let outcome = supervisor::supervise(&plan, &ctx, &shutdown, task.scene.as_deref());
     let summary = outcome.acc.summary(
         outcome.end,
         &outcome.detail,
         outcome.duration.as_secs_f64(),
-        task.expected_final_world_from_object,
+        task.final_pose_goal,
     );
     if let Some(path) = &args.summary_json {
         let json = serde_json::to_string_pretty(&summary).map_err(|e| e.to_string())?;
@@ -191,7 +205,7 @@ pub fn run(args: &LaunchArgs) -> Result<String, String> {
         EndReason::Interrupted => true,
         EndReason::Timeout => !args.until_done,
         EndReason::Done => summary.success || !args.until_done,
-        EndReason::Failed | EndReason::ProcessExit => false,
+        EndReason::Failed | EndReason::ProcessExit | EndReason::ExecutorFault => false,
     };
     let text = if args.until_done {
         summary.to_text()
@@ -210,10 +224,21 @@ pub fn run(args: &LaunchArgs) -> Result<String, String> {
             let _ = writeln!(std::io::stdout().lock(), "{text}");
         }
         Err(match outcome.end {
-            EndReason::Done => format!(
+            EndReason::Done if !summary.faults.is_empty() => format!(
                 "the task finished, but the executor faulted ({})",
-                summary.faults.join(", ")
+                summary
+                    .faults
+                    .iter()
+                    .map(|f| format!("{} ×{}", f.code, f.count))
+                    .collect::<Vec<_>>()
+                    .join(", ")
             ),
+            EndReason::Done => "the task finished on the estimate, but the object did not end \
+                                within the task's tolerance of its expected pose"
+                .to_owned(),
+            EndReason::ExecutorFault => {
+                format!("the run ended on an executor fault: {}", outcome.detail)
+            }
             EndReason::Failed => format!("the task failed: {}", outcome.detail),
             EndReason::Timeout => format!("the task did not finish: {}", outcome.detail),
             EndReason::Interrupted | EndReason::ProcessExit => outcome.detail,

@@ -1,13 +1,14 @@
-//! The launcher's own iceoryx2 node: it reads `sg/plan/status`, `sg/executor/status` and, in
-//! simulation, `sg/sim/truth` into the summary [`Accumulator`]. Opened once every process is
-//! ready; each poll drains every topic (latest-value: at most the newest sample waits).
+//! The launcher's own iceoryx2 node: it reads `sg/plan/status`, `sg/executor/status`,
+//! `sg/object/estimate` and, in simulation, `sg/sim/truth` into the summary [`Accumulator`].
+//! Opened once every process is ready; each poll drains every topic (latest-value: at most the
+//! newest sample waits).
 
 use iceoryx2::node::Node;
 use iceoryx2::service::ipc;
 use sg_ipc::IpcContext;
 use sg_msgs::ports::{self, PortError, TopicSubscriber};
 use sg_msgs::qos::Topic;
-use sg_msgs::{ExecutorStatus, PlannerStatus, SimTruth};
+use sg_msgs::{ExecutorStatus, ObjectEstimate, PlannerStatus, SimTruth};
 
 use super::mode_match::SceneContacts;
 use super::summary::Accumulator;
@@ -32,6 +33,7 @@ pub enum MonitorError {
 pub struct Monitor {
     plan: Sub<PlannerStatus>,
     executor: Sub<ExecutorStatus>,
+    estimate: Sub<ObjectEstimate>,
     truth: Option<Sub<SimTruth>>,
     receive_errors: u64,
     // Dropped last: the ports above belong to it.
@@ -62,6 +64,7 @@ impl Monitor {
         let node = ctx.create_node("sg_launch")?;
         let plan = ports::open_subscriber(&node)?;
         let executor = ports::open_subscriber(&node)?;
+        let estimate = ports::open_subscriber(&node)?;
         let truth = if with_truth {
             Some(ports::open_subscriber(&node)?)
         } else {
@@ -70,6 +73,7 @@ impl Monitor {
         Ok(Self {
             plan,
             executor,
+            estimate,
             truth,
             receive_errors: 0,
             _node: node,
@@ -86,12 +90,13 @@ impl Monitor {
         let mut log = Vec::new();
         let mut errors = self.receive_errors;
         drain(&self.executor, &mut errors, |s| {
-            if let Some(code) = acc.on_executor_status(s) {
+            for code in acc.on_executor_status(s) {
                 log.push(format!(
-                    "executor fault {code} (latched; re-arm with `sg executor arm`)"
+                    "executor fault {code:?} (latched; re-arm with `sg executor arm`)"
                 ));
             }
         });
+        drain(&self.estimate, &mut errors, |e| acc.on_estimate(e));
         drain(&self.plan, &mut errors, |s| {
             let before = acc.plan().map(|p| (p.status, p.stage, p.mode));
             if acc.on_planner_status(s) && before != Some((s.status, s.stage, s.mode)) {

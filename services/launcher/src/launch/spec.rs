@@ -61,6 +61,11 @@ pub struct SetOptions {
     pub plan_delay_ms: Option<u64>,
     /// The iceoryx2 prefix every process gets (`None`: iceoryx2's default, no flag passed).
     pub prefix: Option<String>,
+    /// The launcher's pid, passed as `--supervisor-pid`: every child stops (as on Ctrl-C) when
+    /// the launcher is gone, even killed by SIGKILL (`None`: not passed).
+    pub supervisor_pid: Option<u32>,
+    /// The simulator's truth trace file (`--trace`; simulation only).
+    pub sim_trace: Option<PathBuf>,
 }
 
 /// The process set of `setup` (loaded from `setup_path`), in start order: driver (or
@@ -78,6 +83,10 @@ pub fn process_set(
             args.push("--iceoryx2-prefix".into());
             args.push(prefix.into());
         }
+        if let Some(pid) = options.supervisor_pid {
+            args.push("--supervisor-pid".into());
+            args.push(pid.to_string().into());
+        }
         args
     };
     let driver = match setup.process.driver {
@@ -85,11 +94,18 @@ pub fn process_set(
             role: Role::Driver,
             label: "sim",
             binary: "sg-sim",
-            args: base(if options.lockstep {
-                &["--lockstep"]
-            } else {
-                &["--realtime"]
-            }),
+            args: {
+                let mut args = base(if options.lockstep {
+                    &["--lockstep"]
+                } else {
+                    &["--realtime"]
+                });
+                if let Some(trace) = &options.sim_trace {
+                    args.push("--trace".into());
+                    args.push(trace.as_os_str().to_owned());
+                }
+                args
+            },
             ready_prefix: "sg-sim: ready".into(),
             restart: RestartPolicy::Never,
             missing_hint: "build it with `cargo build -p sg-sim`",
@@ -213,6 +229,8 @@ mod tests {
             lockstep: true,
             plan_delay_ms: Some(200),
             prefix: Some("p_".into()),
+            supervisor_pid: Some(4242),
+            sim_trace: None,
         };
         let set = process_set(&setup("sim"), Path::new("config/s.toml"), &options);
         let roles: Vec<Role> = set.iter().map(|s| s.role).collect();
@@ -230,7 +248,7 @@ mod tests {
                 "sg-mode-planner"
             ]
         );
-        let p = ["--iceoryx2-prefix", "p_"];
+        let p = ["--iceoryx2-prefix", "p_", "--supervisor-pid", "4242"];
         let setup_arg = ["--setup", "config/s.toml"];
         let join = |parts: &[&[&str]]| -> Vec<String> {
             parts

@@ -6,7 +6,10 @@ use std::collections::BTreeMap;
 use std::fmt::Write as _;
 
 use serde::Serialize;
-use sg_msgs::{ExecutorState, ExecutorStatus, PlanStatus, PlannerStatus, SimTruth};
+use sg_msgs::{
+    ExecutorState, ExecutorStatus, FAULT_COUNT_SLOTS, FaultCode, ObjectEstimate, PlanStatus,
+    PlannerStatus, SimTruth,
+};
 
 use super::mode_match::{self, MatchMethod, SceneContacts};
 
@@ -24,6 +27,8 @@ pub enum EndReason {
     Interrupted,
     /// A process exited and was not (or no longer) restarted, or did not start.
     ProcessExit,
+    /// The executor latched a fault (and the setup does not wait for a re-arm).
+    ExecutorFault,
 }
 
 impl EndReason {
@@ -34,6 +39,7 @@ impl EndReason {
             EndReason::Timeout => "timed out",
             EndReason::Interrupted => "interrupted",
             EndReason::ProcessExit => "a process exited",
+            EndReason::ExecutorFault => "executor fault",
         }
     }
 }
@@ -107,6 +113,37 @@ pub struct Servo {
     pub latency_max_us: f64,
 }
 
+/// The pose a run must end at, and how close is close enough: the task's
+/// `expected_final_world_from_object` and its tolerances.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct FinalPoseGoal {
+    /// `[x_m, y_m, theta_rad]` in the task plane.
+    pub pose: [f64; 3],
+    /// Largest accepted position error (m).
+    pub position_tolerance_m: f64,
+    /// Largest accepted angle error (rad).
+    pub angle_tolerance_rad: f64,
+}
+
+/// Whose final object pose the success was judged on.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum JudgedBy {
+    /// The simulator's ground truth: what the world did.
+    Truth,
+    /// The pose estimate (no ground truth on a robot: unverified).
+    Estimate,
+}
+
+/// How often the executor latched one fault code.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize)]
+pub struct FaultCount {
+    /// The code's name.
+    pub code: String,
+    /// Occurrences (every latch counts, also after a re-arm).
+    pub count: u64,
+}
+
 /// A restart of a non-motion process.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Restart {
@@ -121,8 +158,15 @@ pub struct Restart {
 /// What `sg launch --until-done` prints and `--summary-json` writes.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Summary {
-    /// The task finished (planner Done), no executor fault, no motion process lost.
+    /// The task finished (planner Done: every stage's end condition met), no executor fault,
+    /// and the final object pose within the task's tolerances — by the ground truth in
+    /// simulation, else by the estimate. True of the world, not only of the estimate.
     pub success: bool,
+    /// Whose final pose the success was judged on (`null` when the task gives no expected
+    /// pose, or nothing was received).
+    pub final_pose_judged_by: Option<JudgedBy>,
+    /// Whether that final pose is within the tolerances (`null` when not judged).
+    pub final_pose_within_tolerance: Option<bool>,
     /// Why the run ended.
     pub end: EndReason,
     /// Details of the end (which process, which status), empty when none.
@@ -140,14 +184,23 @@ pub struct Summary {
     pub final_object_pose: Option<[f64; 3]>,
     /// The task's expected final object pose.
     pub expected_final_object_pose: Option<[f64; 3]>,
+    /// The task's tolerances on it, `[position_m, angle_rad]`.
+    pub final_pose_tolerance: Option<[f64; 2]>,
+    /// The final object pose by the estimate, `[x_m, y_m, theta_rad]`.
+    pub final_estimated_object_pose: Option<[f64; 3]>,
+    /// Distance between the final estimate and the final truth (m; `null` without both): how
+    /// far the estimate drifted from the world.
+    pub estimate_position_error_m: Option<f64>,
+    /// |final estimate − final truth| object angle (rad).
+    pub estimate_angle_error_rad: Option<f64>,
     /// Modes the planner chose, per stage, in order of first use.
     pub modes: Vec<ModeUse>,
     /// Smallest Ψ of any published action.
     pub min_psi: Option<f64>,
     /// Executor loop statistics (`null` when no status arrived).
     pub servo: Option<Servo>,
-    /// Executor fault codes seen, in order of first appearance.
-    pub faults: Vec<String>,
+    /// Executor faults per code, with every occurrence counted, in code order.
+    pub faults: Vec<FaultCount>,
     /// Restarts of the planner and the estimator.
     pub restarts: Vec<Restart>,
 }
@@ -169,8 +222,10 @@ pub struct Accumulator {
     period_p50: Vec<u64>,
     latency_p50: Vec<u64>,
     worst: [u64; 4],
-    faults: Vec<String>,
+    fault_counts: [u32; FAULT_COUNT_SLOTS],
+    latched: Option<FaultCode>,
     truth: Option<SimTruth>,
+    estimate: Option<ObjectEstimate>,
     stage_ticks: BTreeMap<u32, (u64, u64)>,
     method: Option<MatchMethod>,
     restarts: Vec<Restart>,
@@ -248,10 +303,25 @@ impl Accumulator {
         true
     }
 
-    /// An executor status; invalid ones are ignored. Returns a fault code seen for the first
-    /// time, for the log.
-    pub fn on_executor_status(&mut self, status: &ExecutorStatus) -> Option<String> {
-        status.validate().ok()?;
+    /// The fault the executor's newest status reports latched.
+    #[must_use]
+    pub fn latched_fault(&self) -> Option<FaultCode> {
+        self.latched
+    }
+
+    /// An object estimate (the newest is kept, for the final estimate-vs-truth error).
+    pub fn on_estimate(&mut self, estimate: &ObjectEstimate) {
+        if estimate.validate().is_ok() {
+            self.estimate = Some(*estimate);
+        }
+    }
+
+    /// An executor status; invalid ones are ignored. Returns the codes whose count went up
+    /// since the last status, for the log.
+    pub fn on_executor_status(&mut self, status: &ExecutorStatus) -> Vec<FaultCode> {
+        if status.validate().is_err() {
+            return Vec::new();
+        }
         self.status_samples += 1;
         self.executor_state = status.state().ok();
         self.last_counters = (
@@ -269,13 +339,33 @@ impl Accumulator {
             w[2] = w[2].max(status.latency_p99_ns);
             w[3] = w[3].max(status.latency_max_ns);
         }
-        let code = format!("{:?}", status.fault().ok()??);
-        if self.faults.contains(&code) {
-            None
-        } else {
-            self.faults.push(code.clone());
-            Some(code)
+        self.latched = status.fault().ok().flatten();
+        let mut new = Vec::new();
+        for &code in FaultCode::ALL {
+            let (before, now) = (self.fault_count(code), u64::from(status.fault_count(code)));
+            if now > before {
+                new.push(code);
+                if let Some(slot) = self.fault_counts.get_mut(usize::from(code.as_u8())) {
+                    *slot = status.fault_count(code);
+                }
+            }
         }
+        // A fault latched and shown only by its state (a status without counters): count it.
+        if let Some(code) = self.latched
+            && self.fault_count(code) == 0
+        {
+            if let Some(slot) = self.fault_counts.get_mut(usize::from(code.as_u8())) {
+                *slot = 1;
+            }
+            new.push(code);
+        }
+        new
+    }
+
+    fn fault_count(&self, code: FaultCode) -> u64 {
+        self.fault_counts
+            .get(usize::from(code.as_u8()))
+            .map_or(0, |&c| u64::from(c))
     }
 
     /// A truth sample (each tick counted once). While the executor runs an action, the tick
@@ -330,23 +420,49 @@ impl Accumulator {
         });
     }
 
-    /// The summary of the run so far. `expected` is the task's expected final object pose.
+    /// The summary of the run so far. `goal` is the task's expected final object pose with
+    /// its tolerances.
     #[must_use]
     pub fn summary(
         &self,
         end: EndReason,
         end_detail: &str,
         duration_s: f64,
-        expected: Option<[f64; 3]>,
+        goal: Option<FinalPoseGoal>,
     ) -> Summary {
         let final_pose = self.truth.map(|t| t.object_pose_in_plane);
-        let (position_error, angle_error) = match (final_pose, expected) {
-            (Some(f), Some(e)) => (
-                Some((f[0] - e[0]).hypot(f[1] - e[1])),
-                Some(wrap_angle(f[2] - e[2]).abs()),
-            ),
-            _ => (None, None),
+        let final_estimate = self.estimate.map(|e| e.object_pose_in_plane);
+        let expected = goal.map(|g| g.pose);
+        let (position_error, angle_error) = pose_error(final_pose, expected);
+        let (estimate_position_error, estimate_angle_error) =
+            pose_error(final_estimate, final_pose);
+        // Judged on the truth when there is one, else on the estimate (a robot).
+        let (judged_by, judged_pose) = match (final_pose, final_estimate) {
+            (Some(t), _) => (Some(JudgedBy::Truth), Some(t)),
+            (None, Some(e)) => (Some(JudgedBy::Estimate), Some(e)),
+            (None, None) => (None, None),
         };
+        let within = match (goal, judged_pose) {
+            (Some(g), Some(p)) => {
+                let (dp, da) = pose_error(Some(p), Some(g.pose));
+                Some(
+                    dp.is_some_and(|d| d <= g.position_tolerance_m)
+                        && da.is_some_and(|a| a <= g.angle_tolerance_rad),
+                )
+            }
+            _ => None,
+        };
+        let judged_by = within.and(judged_by);
+        let faults: Vec<FaultCount> = FaultCode::ALL
+            .iter()
+            .filter_map(|&code| {
+                let count = self.fault_count(code);
+                (count > 0).then(|| FaultCount {
+                    code: format!("{code:?}"),
+                    count,
+                })
+            })
+            .collect();
         let us = |ns: u64| ns as f64 / 1e3;
         let servo = (self.status_samples > 0).then(|| Servo {
             status_samples: self.status_samples,
@@ -361,7 +477,9 @@ impl Accumulator {
             latency_max_us: us(self.worst[3]),
         });
         Summary {
-            success: end == EndReason::Done && self.faults.is_empty(),
+            success: end == EndReason::Done && faults.is_empty() && within != Some(false),
+            final_pose_judged_by: judged_by,
+            final_pose_within_tolerance: within,
             end,
             end_detail: end_detail.to_owned(),
             duration_s,
@@ -384,12 +502,27 @@ impl Accumulator {
             final_angle_error_rad: angle_error,
             final_object_pose: final_pose,
             expected_final_object_pose: expected,
+            final_pose_tolerance: goal.map(|g| [g.position_tolerance_m, g.angle_tolerance_rad]),
+            final_estimated_object_pose: final_estimate,
+            estimate_position_error_m: estimate_position_error,
+            estimate_angle_error_rad: estimate_angle_error,
             modes: self.modes.clone(),
             min_psi: self.min_psi,
             servo,
-            faults: self.faults.clone(),
+            faults,
             restarts: self.restarts.clone(),
         }
+    }
+}
+
+/// Position distance and wrapped angle difference between two planar poses, when both exist.
+fn pose_error(a: Option<[f64; 3]>, b: Option<[f64; 3]>) -> (Option<f64>, Option<f64>) {
+    match (a, b) {
+        (Some(a), Some(b)) => (
+            Some((a[0] - b[0]).hypot(a[1] - b[1])),
+            Some(wrap_angle(a[2] - b[2]).abs()),
+        ),
+        _ => (None, None),
     }
 }
 
@@ -432,23 +565,66 @@ impl Summary {
             "  stages    {}/{} completed",
             self.stages.completed, self.stages.total
         );
+        let tolerance = self.final_pose_tolerance.map_or(String::new(), |[p, a]| {
+            let verdict = match self.final_pose_within_tolerance {
+                Some(true) => "within",
+                Some(false) => "OUTSIDE",
+                None => "not judged against",
+            };
+            format!(
+                ", {verdict} the tolerance {:.2} mm, {:.2}°",
+                p * 1e3,
+                a.to_degrees()
+            )
+        });
         match (self.final_position_error_m, self.final_angle_error_rad) {
             (Some(p), Some(a)) => {
                 let _ = writeln!(
                     out,
-                    "  object    final error {:.2} mm, {:.2}° (truth against the task's expected pose)",
+                    "  object    final error {:.2} mm, {:.2}° (truth against the task's expected \
+                     pose){tolerance}",
                     p * 1e3,
                     a.to_degrees()
                 );
             }
-            _ => {
-                let why = match (self.final_object_pose, self.expected_final_object_pose) {
-                    (None, _) => "no ground truth (not simulated)",
-                    (_, None) => "the task gives no expected final pose",
-                    _ => "unknown",
-                };
-                let _ = writeln!(out, "  object    final error not known: {why}");
-            }
+            _ => match (
+                self.final_estimated_object_pose,
+                self.expected_final_object_pose,
+            ) {
+                (Some(e), Some(x)) => {
+                    let (p, a) = pose_error(Some(e), Some(x));
+                    let _ = writeln!(
+                        out,
+                        "  object    final error {:.2} mm, {:.2}° by the estimate (no ground \
+                         truth: unverified){tolerance}",
+                        p.unwrap_or(f64::NAN) * 1e3,
+                        a.unwrap_or(f64::NAN).to_degrees()
+                    );
+                }
+                (_, None) => {
+                    let _ = writeln!(
+                        out,
+                        "  object    final error not known: the task gives no expected final pose"
+                    );
+                }
+                (None, Some(_)) => {
+                    let _ = writeln!(
+                        out,
+                        "  object    final error not known: neither ground truth nor an estimate"
+                    );
+                }
+            },
+        }
+        if let (Some(p), Some(a)) = (
+            self.estimate_position_error_m,
+            self.estimate_angle_error_rad,
+        ) {
+            let _ = writeln!(
+                out,
+                "  estimate  {:.2} mm, {:.2}° from the truth at the end",
+                p * 1e3,
+                a.to_degrees()
+            );
         }
         if self.modes.is_empty() {
             let _ = writeln!(out, "  modes     none planned");
@@ -503,7 +679,11 @@ impl Summary {
         let faults = if self.faults.is_empty() {
             "none".to_owned()
         } else {
-            self.faults.join(", ")
+            self.faults
+                .iter()
+                .map(|f| format!("{} ×{}", f.code, f.count))
+                .collect::<Vec<_>>()
+                .join(", ")
         };
         let _ = writeln!(out, "  faults    {faults}");
         if !self.restarts.is_empty() {
@@ -552,6 +732,8 @@ mod tests {
 
     fn executor(state: ExecutorState, p99: u64, max: u64, ticks: u64) -> ExecutorStatus {
         let fault_code = if state == ExecutorState::Fault { 7 } else { 0 };
+        let mut fault_counts = [0; FAULT_COUNT_SLOTS];
+        fault_counts[7] = u32::from(fault_code > 0);
         let hold_reason = if state == ExecutorState::Holding {
             1
         } else {
@@ -570,9 +752,11 @@ mod tests {
             latency_max_ns: 200_000,
             rejected_action_count: 0,
             action_seq: 1,
+            fault_counts,
             state: state.as_u8(),
             fault_code,
             hold_reason,
+            fault_reaction: u8::from(fault_code > 0) * 2,
         }
     }
 
@@ -615,17 +799,18 @@ mod tests {
         let mut acc = Accumulator::new();
         assert_eq!(
             acc.on_executor_status(&executor(ExecutorState::Running, 2_100_000, 2_500_000, 10)),
-            None
+            []
         );
         acc.on_executor_status(&executor(ExecutorState::Running, 2_900_000, 2_950_000, 20));
         acc.on_executor_status(&executor(ExecutorState::Running, 2_050_000, 9_000_000, 30));
         assert_eq!(
             acc.on_executor_status(&executor(ExecutorState::Fault, 1, 1, 40)),
-            Some("WrenchLimit".to_owned())
+            [FaultCode::WrenchLimit]
         );
+        assert_eq!(acc.latched_fault(), Some(FaultCode::WrenchLimit));
         assert_eq!(
             acc.on_executor_status(&executor(ExecutorState::Fault, 1, 1, 41)),
-            None
+            []
         );
         let s = acc.summary(EndReason::Done, "", 1.0, None);
         let servo = s.servo.expect("servo");
@@ -634,8 +819,46 @@ mod tests {
         assert_eq!(servo.period_p99_us, 2900.0);
         assert_eq!(servo.period_max_us, 9000.0);
         assert_eq!(servo.period_p50_us, 2000.0);
-        assert_eq!(s.faults, ["WrenchLimit"]);
+        assert_eq!(
+            s.faults,
+            [FaultCount {
+                code: "WrenchLimit".to_owned(),
+                count: 1
+            }]
+        );
         assert!(!s.success, "a fault spoils the run");
+    }
+
+    #[test]
+    fn every_fault_occurrence_counts_per_code() {
+        let mut acc = Accumulator::new();
+        let mut status = executor(ExecutorState::Fault, 1, 1, 40);
+        status.fault_counts[FaultCode::WrenchLimit.as_u8() as usize] = 2;
+        status.fault_counts[FaultCode::StaleFtSample.as_u8() as usize] = 1;
+        assert_eq!(
+            acc.on_executor_status(&status),
+            [FaultCode::StaleFtSample, FaultCode::WrenchLimit]
+        );
+        status.fault_counts[FaultCode::WrenchLimit.as_u8() as usize] = 3;
+        assert_eq!(acc.on_executor_status(&status), [FaultCode::WrenchLimit]);
+        let s = acc.summary(EndReason::ExecutorFault, "", 1.0, None);
+        let text = s.to_text();
+        assert!(
+            text.contains("faults    StaleFtSample ×1, WrenchLimit ×3"),
+            "{text}"
+        );
+        assert!(
+            text.starts_with("sg launch: FAILURE (executor fault)"),
+            "{text}"
+        );
+    }
+
+    fn goal(pose: [f64; 3]) -> FinalPoseGoal {
+        FinalPoseGoal {
+            pose,
+            position_tolerance_m: 0.005,
+            angle_tolerance_rad: 0.05,
+        }
     }
 
     #[test]
@@ -648,12 +871,66 @@ mod tests {
             EndReason::Done,
             "",
             1.0,
-            Some([0.0, 0.0, 0.1 + std::f64::consts::TAU]),
+            Some(goal([0.0, 0.0, 0.1 + std::f64::consts::TAU])),
         );
         assert!((s.final_position_error_m.expect("error") - 0.005).abs() < 1e-12);
         assert!(s.final_angle_error_rad.expect("angle") < 1e-9);
+        assert_eq!(s.final_pose_judged_by, Some(JudgedBy::Truth));
+        assert_eq!(s.final_pose_within_tolerance, Some(true));
+        assert!(s.success);
         assert!((wrap_angle(3.0 * std::f64::consts::PI) - std::f64::consts::PI).abs() < 1e-12);
         assert!((wrap_angle(-0.5) + 0.5).abs() < 1e-12);
+    }
+
+    fn estimate(pose: [f64; 3]) -> ObjectEstimate {
+        ObjectEstimate {
+            seq: 1,
+            stamp_ns: 1,
+            object_pose_in_plane: pose,
+            hand_pose_in_plane: [0.0, 0.1, 0.0],
+            stage: 0,
+            mode: [0; sg_msgs::MAX_MODE_LEN],
+            mode_len: 0,
+        }
+    }
+
+    #[test]
+    fn success_is_true_of_the_world_not_only_of_the_estimate() {
+        // The planner is done (its end conditions met on the estimate), the estimate is on
+        // the expected pose, but the world ended 6.8 mm / 5.5° away: a failure.
+        let expected = [-0.017, 0.0625, 0.3];
+        let mut acc = Accumulator::new();
+        acc.on_estimate(&estimate(expected));
+        let mut t = truth(&[]);
+        t.object_pose_in_plane = [-0.017 + 0.0068, 0.0625, 0.3 + 5.5_f64.to_radians()];
+        acc.on_truth(&t, None);
+        let s = acc.summary(EndReason::Done, "", 1.0, Some(goal(expected)));
+        assert!(!s.success);
+        assert_eq!(s.final_pose_within_tolerance, Some(false));
+        assert_eq!(s.final_pose_judged_by, Some(JudgedBy::Truth));
+        assert!((s.estimate_position_error_m.expect("both") - 0.0068).abs() < 1e-12);
+        assert!((s.estimate_angle_error_rad.expect("both").to_degrees() - 5.5).abs() < 1e-9);
+        let text = s.to_text();
+        assert!(text.starts_with("sg launch: FAILURE (task done)"), "{text}");
+        assert!(
+            text.contains("OUTSIDE the tolerance 5.00 mm, 2.86°"),
+            "{text}"
+        );
+        assert!(
+            text.contains("estimate  6.80 mm, 5.50° from the truth at the end"),
+            "{text}"
+        );
+
+        // Without ground truth (a robot) the estimate is judged, and the summary says so.
+        let mut robot = Accumulator::new();
+        robot.on_estimate(&estimate([-0.018, 0.0625, 0.31]));
+        let s = robot.summary(EndReason::Done, "", 1.0, Some(goal(expected)));
+        assert!(s.success);
+        assert_eq!(s.final_pose_judged_by, Some(JudgedBy::Estimate));
+        assert!(
+            s.to_text()
+                .contains("by the estimate (no ground truth: unverified)")
+        );
     }
 
     struct Fixed(Vec<ContactId>);

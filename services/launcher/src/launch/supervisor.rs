@@ -42,6 +42,9 @@ pub struct Plan {
     pub timeout: Option<Duration>,
     /// Read `sg/sim/truth` (simulation).
     pub with_truth: bool,
+    /// End the run (as a failure) as soon as the executor reports a latched fault
+    /// (`process.on_executor_fault = "end_run"`, the default); else wait for a re-arm.
+    pub end_on_fault: bool,
 }
 
 /// How a supervised run went.
@@ -188,7 +191,7 @@ pub fn supervise(
             let Some(status) = child.try_wait() else {
                 continue;
             };
-            let tail = child.tail();
+            let tail = child.final_tail(OUTPUT_DRAIN);
             slot.child = None;
             slot.ready = false;
             let label = slot.spec.label;
@@ -308,6 +311,17 @@ pub fn supervise(
 
         if shutdown.requested() {
             break (EndReason::Interrupted, "Ctrl-C or SIGTERM".to_owned());
+        }
+        if plan.end_on_fault
+            && let Some(code) = acc.latched_fault()
+        {
+            break (
+                EndReason::ExecutorFault,
+                format!(
+                    "the executor latched {code:?} (it made the arm safe; \
+                     process.on_executor_fault = \"end_run\")"
+                ),
+            );
         }
         if plan.until_done
             && let Some(end) = acc.task_end()

@@ -8,11 +8,12 @@ use sg_msgs::{ContactBody, ObjectFeature};
 use sg_task::{SceneContact, Task};
 
 use super::mode_match::{ContactId, SceneContacts};
+use super::summary::FinalPoseGoal;
 
 /// The task's contribution to the summary.
 pub struct TaskInfo {
-    /// The task's expected final `world_from_object`, `[x_m, y_m, theta_rad]`.
-    pub expected_final_world_from_object: Option<[f64; 3]>,
+    /// The task's expected final `world_from_object` and its tolerances.
+    pub final_pose_goal: Option<FinalPoseGoal>,
     /// The planner's scene contacts at a configuration (`None`: modes compared by position).
     pub scene: Option<Box<dyn SceneContacts>>,
     /// Why something is missing (for the log), empty when nothing is.
@@ -22,10 +23,7 @@ pub struct TaskInfo {
 impl std::fmt::Debug for TaskInfo {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.debug_struct("TaskInfo")
-            .field(
-                "expected_final_world_from_object",
-                &self.expected_final_world_from_object,
-            )
+            .field("final_pose_goal", &self.final_pose_goal)
             .field("scene", &self.scene.is_some())
             .field("note", &self.note)
             .finish()
@@ -104,7 +102,11 @@ pub fn load(path: &Path) -> TaskInfo {
             let expected = task
                 .expected_final_world_from_object
                 .as_ref()
-                .map(|p| [p.x_m, p.y_m, p.theta_rad]);
+                .map(|p| FinalPoseGoal {
+                    pose: [p.x_m, p.y_m, p.theta_rad],
+                    position_tolerance_m: task.final_position_tolerance_m,
+                    angle_tolerance_rad: task.final_angle_tolerance_rad,
+                });
             let note = if expected.is_none() {
                 format!(
                     "{}: no expected_final_world_from_object, so no final pose error",
@@ -114,13 +116,13 @@ pub fn load(path: &Path) -> TaskInfo {
                 String::new()
             };
             TaskInfo {
-                expected_final_world_from_object: expected,
+                final_pose_goal: expected,
                 scene: Some(Box::new(TaskScene { task })),
                 note,
             }
         }
         Err(e) => TaskInfo {
-            expected_final_world_from_object: None,
+            final_pose_goal: None,
             scene: None,
             note: format!(
                 "not a task file ({e}): no final pose error, modes compared letter by letter"
@@ -217,7 +219,7 @@ mod tests {
             env!("CARGO_MANIFEST_DIR"),
             "/../../config/scenes/finger_block_sff.json"
         )));
-        assert!(info.scene.is_none() && info.expected_final_world_from_object.is_none());
+        assert!(info.scene.is_none() && info.final_pose_goal.is_none());
         assert!(info.note.contains("not a task file"), "{}", info.note);
     }
 }

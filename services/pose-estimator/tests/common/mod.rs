@@ -94,6 +94,8 @@ pub fn action(seq: u64, letters: &str, based_on: u64, stage: u32) -> HfvcAction 
         seq,
         stamp_ns: seq,
         based_on_estimate_seq: based_on,
+        estimate_object_pose_in_plane: [0.0, 0.05, 0.0],
+        estimate_hand_pose_in_plane: [0.05, 0.1, 0.0],
         valid_for_ns: 1_000_000_000,
         psi: 0.1,
         characteristic_length_m: 0.15,
