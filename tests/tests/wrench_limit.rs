@@ -20,9 +20,7 @@ const SETUP: &str = "config/sim-finger-block.toml";
 /// The setup's `limits.max_force_in_tool_n`.
 const LIMIT_N: f64 = 40.0;
 
-/// An action file pressing on the block: hand y axis down (`R_a` row `[0, -1, 0]`), with
-/// `force_n` on it as a force set-point (`n_af = 1`) or `speed` as a velocity (`n_af = 0` is not
-/// allowed: x is force-controlled at 0 N then).
+/// Writes the action file `name` (what `sg action publish` reads) with the given JSON.
 fn action_file(dir: &TempDir, name: &str, json: &str) -> std::path::PathBuf {
     let path = dir.file(name);
     std::fs::write(&path, json).expect("write the action");
