@@ -13,9 +13,11 @@ use std::time::Duration;
 
 use sg_ipc::testing::IsolatedPrefix;
 use sg_system_tests::fault::{self, Fault, Kind, Outcome, Target, TraceLimits};
+use sg_system_tests::{TempDir, workspace};
 
 const CUBE: &str = "config/sim-cube-flip.toml";
-const PIVOT: &str = "config/sim-finger-block.toml";
+/// The real-time Fig. 7 pivot's setup (under `config/`).
+const PIVOT_SETUP: &str = "sim-finger-block.toml";
 
 /// One fault kind on one task.
 struct Case<'a> {
@@ -260,9 +262,43 @@ fn a_killed_launcher_takes_its_children_along_and_the_prefix_relaunches() {
     }
 }
 
+/// The real-time pivot's setup with a 60 s stage timeout instead of 10 s, written to `dir`:
+/// in real time a loaded machine (a debug build beside a second CPU-heavy job) slows the
+/// simulator's 2 ms loop, and with it the pivot; these tests judge the recovery from a fault,
+/// not the speed (`scripts/realtime-under-load.sh` runs the shipped setup).
+fn patient_pivot(dir: &TempDir) -> String {
+    let config = workspace().join("config");
+    let task = std::fs::read_to_string(config.join("tasks/finger-block-pivot.toml"))
+        .expect("the pivot task")
+        .replace("timeout_s = 10.0", "timeout_s = 60.0");
+    let task_path = dir.file("pivot-task.toml");
+    std::fs::write(&task_path, task).expect("write the task");
+    let setup = std::fs::read_to_string(config.join(PIVOT_SETUP))
+        .expect("the pivot setup")
+        .replace(
+            "task_file = \"tasks/finger-block-pivot.toml\"",
+            &format!("task_file = {:?}", task_path.display().to_string()),
+        )
+        .replace(
+            "world_file = \"worlds/finger-block.toml\"",
+            &format!(
+                "world_file = {:?}",
+                config
+                    .join("worlds/finger-block.toml")
+                    .display()
+                    .to_string()
+            ),
+        );
+    let setup_path = dir.file("pivot-setup.toml");
+    std::fs::write(&setup_path, setup).expect("write the setup");
+    setup_path.display().to_string()
+}
+
 #[test]
 fn the_real_time_pivot_survives_planner_and_estimator_faults() {
     let runs = fault::runs(1);
+    let dir = TempDir::new("patient_pivot");
+    let pivot = patient_pivot(&dir);
     let cases = [
         ("pivot-planner-kill", Target::Child("planner"), Kind::Kill),
         (
@@ -280,7 +316,7 @@ fn the_real_time_pivot_survives_planner_and_estimator_faults() {
         let out = campaign(
             &Case {
                 name,
-                setup: PIVOT,
+                setup: &pivot,
                 extra: &[],
                 target,
                 kind,
