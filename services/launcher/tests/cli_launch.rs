@@ -416,23 +416,21 @@ fn ctrl_c_stops_the_set_in_reverse_order_and_exits_0() {
             "{name}: {rest:?} vs {flags:?}"
         );
     }
-    // Every child line comes back under its label, stdout and stderr alike.
-    let stderr = launch.stderr();
+    // Every child line comes back under its label, stdout and stderr alike (each stream has
+    // its reader thread, so a stdout line may come after the set's "ready": wait for it).
     for (label, name) in [
         ("sim", SIM),
         ("estimator", ESTIMATOR),
         ("executor", EXECUTOR),
         ("planner", PLANNER),
     ] {
-        assert!(
-            stderr.contains(&format!("[{label}] {name}: ready")),
-            "{stderr}"
-        );
-        assert!(
-            stderr.contains(&format!("[{label}] {name} says hello on stdout")),
-            "{stderr}"
+        launch.wait_for(&format!("[{label}] {name}: ready"), Duration::from_secs(10));
+        launch.wait_for(
+            &format!("[{label}] {name} says hello on stdout"),
+            Duration::from_secs(10),
         );
     }
+    let stderr = launch.stderr();
     assert_eq!(bins.pids().len(), 4);
     assert_eq!(started_pids(&stderr).len(), 4, "{stderr}");
 
