@@ -2,7 +2,8 @@
 //! iceoryx2 prefix: the block slide and the four-stage cube flip reach their goals by the
 //! simulator's truth with no executor fault and the planned modes observed, and a planner
 //! SIGKILLed mid-task makes the executor hold, is restarted by the launcher, and the task still
-//! completes. (The block pivot runs in services/launcher/tests/cli_launch.rs.)
+//! completes, and a lockstep task is reproducible bit for bit. (The block pivot runs in
+//! services/launcher/tests/cli_launch.rs.)
 
 use std::time::{Duration, Instant};
 
@@ -133,12 +134,14 @@ fn a_planner_killed_mid_task_is_restarted_and_the_task_completes() {
         .expect("run kill");
     assert!(killed.success());
 
-    // The executor holds once the last action's horizon has passed.
+    // The executor holds: in lockstep the world waits for the planner (PlannerBehind) while it
+    // restarts; past the grace of that wait the action's horizon passes (ActionExpired).
     let start = Instant::now();
     let held = loop {
         if let Some(s) = newest()
             && s.state == ExecutorState::Holding.as_u8()
-            && s.hold_reason == HoldReason::ActionExpired.as_u8()
+            && (s.hold_reason == HoldReason::PlannerBehind.as_u8()
+                || s.hold_reason == HoldReason::ActionExpired.as_u8())
         {
             break true;
         }
@@ -160,5 +163,48 @@ fn a_planner_killed_mid_task_is_restarted_and_the_task_completes() {
     assert!(
         restarts.iter().any(|r| r["process"] == "planner"),
         "the launcher restarted the planner: {json:#}"
+    );
+}
+
+#[test]
+fn a_lockstep_task_is_reproducible_bit_for_bit() {
+    // The whole pipeline in step (the executor answers a state only once the planner has
+    // consumed its estimate; the world stands still once the task is done): two runs of the
+    // Fig. 7 pivot through `sg launch` write byte-identical truth traces, whatever the load.
+    let dir = TempDir::new("repro");
+    let mut traces = Vec::new();
+    for run in 0..2 {
+        let iso = IsolatedPrefix::new(&format!("repro{run}"));
+        let trace = dir.file(&format!("truth{run}.jsonl"));
+        let summary = dir.file(&format!("summary{run}.json"));
+        let mut launch = Proc::spawn(
+            "launch",
+            &binary("sg"),
+            &[
+                "launch",
+                "config/sim-finger-block.toml",
+                "--lockstep",
+                "--until-done",
+                "--sim-trace",
+                trace.to_str().expect("utf-8"),
+                "--summary-json",
+                summary.to_str().expect("utf-8"),
+                "--timeout-s",
+                "300",
+                "--iceoryx2-prefix",
+                iso.prefix(),
+            ],
+        );
+        let status = launch.wait_exit(Duration::from_secs(400));
+        assert!(status.success(), "{status}\n{}", launch.stderr());
+        assert_task_done(summary.to_str().expect("utf-8"), 1);
+        traces.push(std::fs::read(&trace).expect("trace"));
+    }
+    assert!(traces[0].len() > 1000, "{} bytes", traces[0].len());
+    assert!(
+        traces[0] == traces[1],
+        "the two runs' truth traces differ ({} and {} bytes)",
+        traces[0].len(),
+        traces[1].len()
     );
 }

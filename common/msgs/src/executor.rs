@@ -93,6 +93,10 @@ crate::code_enum! {
         /// The newest `ArmState` or `FtSample` is stale but the gap is shorter than
         /// `timeouts.input_gap_hold_s`: holding position until inputs are fresh again.
         InputGap = 6,
+        /// Lockstep simulation: the simulated world waits (for more than 20 ms of wall time) for
+        /// a planner that has not yet consumed the newest state's estimate (slow, stalled or
+        /// restarting); no state is answered meanwhile.
+        PlannerBehind = 7,
     }
 }
 

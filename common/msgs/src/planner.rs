@@ -150,7 +150,7 @@ crate::code_enum! {
 /// Planner health on `sg/plan/status`: one sample per planning cycle.
 #[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend)]
 #[repr(C)]
-#[type_name("sg.PlannerStatus.v1")]
+#[type_name("sg.PlannerStatus.v2")]
 pub struct PlannerStatus {
     /// Publisher sequence number, +1 per sample.
     pub seq: u64,
@@ -158,6 +158,11 @@ pub struct PlannerStatus {
     pub stamp_ns: u64,
     /// `seq` of the [`crate::ObjectEstimate`] the cycle planned from (0 when none yet).
     pub based_on_estimate_seq: u64,
+    /// `stamp_ns` of the newest estimate the planner has consumed, whether or not it ran a
+    /// cycle on it (0 before the first). The planner republishes its last status with this
+    /// field for every estimate, so a lockstep executor can wait until the planner has seen
+    /// the estimate of the state it is about to answer: the whole pipeline then runs in step.
+    pub consumed_estimate_stamp_ns: u64,
     /// `seq` of the action published this cycle (0 when none).
     pub action_seq: u64,
     /// Wall time the cycle's planning took, nanoseconds.

@@ -125,7 +125,7 @@ fn every_topic_has_its_type_name_and_latest_value_qos() {
     assert_service::<ExecutorStatus>(&node, "sg.ExecutorStatus.v3");
     assert_service::<ExecutorRequest>(&node, "sg.ExecutorRequest.v1");
     assert_service::<SimTruth>(&node, "sg.SimTruth.v1");
-    assert_service::<PlannerStatus>(&node, "sg.PlannerStatus.v1");
+    assert_service::<PlannerStatus>(&node, "sg.PlannerStatus.v2");
     assert_eq!(
         <ArmState as Topic>::MAX_PUBLISHERS,
         1,

@@ -314,13 +314,6 @@ impl HfvcExecutor {
         self.intake.has_valid()
     }
 
-    /// Whether, at `now_ns`, the newest valid action's horizon has passed (and no newer sample
-    /// was rejected): the executor holds for want of a plan.
-    #[must_use]
-    pub fn action_expired(&self, now_ns: u64) -> bool {
-        matches!(self.intake.status(now_ns), ActionStatus::Expired(_))
-    }
-
     /// Offers an action sample that arrived at `now_ns` without ticking (the service does this
     /// for every received sample, so the rejection count is exact even between states, and it
     /// logs the reason of a rejection).

@@ -11,13 +11,15 @@
 //! on shutdown holds first, then sends one Stop.
 //!
 //! **Lockstep with the planner** ([`ServiceOptions::wait_for_action`], simulation only): the
-//! simulated clock stands still while the executor has not answered, so the executor can keep
-//! simulated time from running past the plan: it answers no state until the first valid
-//! action, and, when the newest action's horizon has passed while `sg/plan/status` says the
-//! planner is planning, it waits (up to [`ServiceOptions::planner_wait`] of wall time per
-//! expired action) for a fresh one. A planner that is slow, stalled or restarting then costs
-//! wall time, not simulated time — the run stays independent of the machine's load — while a
-//! planner that stays away longer lets the hold and its grace play out on the simulated clock.
+//! simulated clock stands still while the executor has not answered, so the executor keeps the
+//! whole pipeline in step: it answers no state until the first action, and then none until the
+//! planner has consumed the estimate of that state (`PlannerStatus::consumed_estimate_stamp_ns`
+//! reaches the state's stamp; the planner publishes its status for every estimate), unless the
+//! planner says the task is done or failed. Every state is then seen by the estimator, the
+//! planner and the executor in the same order whatever the machine's load, and a lockstep run
+//! is reproducible bit for bit. A planner that makes no progress for
+//! [`ServiceOptions::planner_wait`] of wall time (dead, stalled) is not waited for any more
+//! until it makes progress again: then the hold and its grace play out on the simulated clock.
 //! In real time the executor never waits on the planner.
 
 use std::time::{Duration, Instant};
@@ -49,6 +51,9 @@ pub const SHUTDOWN_HOLD_TIME: Duration = Duration::from_millis(50);
 const CONNECTION_REFRESH: Duration = Duration::from_millis(10);
 /// Rejected actions logged one by one before the log thins out to every 100th.
 const LOGGED_REJECTIONS: u64 = 10;
+/// A lockstep wait for the planner longer than this (wall time) is reported as
+/// `HoldReason::PlannerBehind`; shorter ones are the pipeline's ordinary step.
+const PLANNER_BEHIND_AFTER: Duration = Duration::from_millis(20);
 
 /// Which clock `now` of a tick comes from.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -153,8 +158,14 @@ pub struct ExecutorService<C: Clock = MonotonicClock> {
     newest_action: Option<HfvcAction>,
     /// The newest planner status: whether it is planning (lockstep wait).
     newest_planner: Option<PlannerStatus>,
-    /// The expired action the lockstep wait is waiting to replace, and since when.
-    planner_wait_since: Option<((u64, u64), Instant)>,
+    /// The lockstep wait: the planner's consumed-estimate stamp when its progress was last
+    /// seen, and when.
+    planner_wait_since: Option<(u64, Instant)>,
+    /// Whether the state now pending has waited for the planner longer than
+    /// [`PLANNER_BEHIND_AFTER`] (the status then says `PlannerBehind`).
+    planner_behind: bool,
+    /// The shutdown sequence is under way (no lockstep wait: its holds and Stop are answered).
+    shutting_down: bool,
     /// Actions rejected and logged (the first [`LOGGED_REJECTIONS`] each, then every 100th).
     rejections_logged: u64,
     last_answered_seq: Option<u64>,
@@ -232,6 +243,8 @@ impl<C: Clock> ExecutorService<C> {
             newest_action: None,
             newest_planner: None,
             planner_wait_since: None,
+            planner_behind: false,
+            shutting_down: false,
             rejections_logged: 0,
             last_answered_seq: None,
             answered: 0,
@@ -309,6 +322,7 @@ impl<C: Clock> ExecutorService<C> {
     /// The first [`StepError`].
     pub fn shut_down(&mut self) -> Result<(), StepError> {
         self.executor.begin_shutdown();
+        self.shutting_down = true;
         let start = Instant::now();
         let mut holds = 0;
         while holds < SHUTDOWN_HOLD_TICKS && start.elapsed() < SHUTDOWN_HOLD_TIME {
@@ -383,6 +397,11 @@ impl<C: Clock> ExecutorService<C> {
         if let Some(ft) = newest(&self.ft_sub)? {
             self.newest_ft = Some(ft);
         }
+        // The planner's status before its actions: an action it published before a status
+        // that says it consumed an estimate is then already in the action topic.
+        if let Some(status) = newest(&self.planner_sub)? {
+            self.newest_planner = Some(status);
+        }
         if let Some(action) = newest(&self.action_sub)? {
             // In driver-clock mode "now" is the newest state's stamp: before the first state the
             // tick offers the action instead.
@@ -396,9 +415,6 @@ impl<C: Clock> ExecutorService<C> {
                 self.log_rejection(&action, &why);
             }
             self.newest_action = Some(action);
-        }
-        if let Some(status) = newest(&self.planner_sub)? {
-            self.newest_planner = Some(status);
         }
         while let Some(request) = ports::receive(&self.request_sub)? {
             match self.gate.decide(&request) {
@@ -441,25 +457,42 @@ impl<C: Clock> ExecutorService<C> {
         if self.newest_action.is_none() {
             return true;
         }
-        let now = self.tick_now(arm);
-        let planning = self
-            .newest_planner
-            .is_some_and(|p| matches!(p.status(), Ok(PlanStatus::Planned | PlanStatus::Waiting)));
-        let expired = self.executor.action_expired(now);
-        let Some(action) = self.newest_action.filter(|_| expired && planning) else {
-            self.planner_wait_since = None;
-            return false;
+        let Some(planner) = self.newest_planner else {
+            // No planner (a fixed action from `sg action publish`): nothing to wait for.
+            return self.not_waiting();
         };
-        let key = (action.seq, action.stamp_ns);
+        if self.shutting_down {
+            // The shutdown's holds and Stop answer whatever comes.
+            return self.not_waiting();
+        }
+        if matches!(planner.status(), Ok(PlanStatus::Done | PlanStatus::Failed)) {
+            // The task is over: the simulated world stands still until the launcher stops
+            // the set, so a run ends on the same tick every time.
+            return true;
+        }
+        let consumed = planner.consumed_estimate_stamp_ns;
+        if consumed >= arm.stamp_ns {
+            return self.not_waiting();
+        }
         match self.planner_wait_since {
-            Some((waiting_for, since)) if waiting_for == key => {
-                since.elapsed() < self.options.planner_wait
+            // No progress since the wait began: wait up to the bound, then no more until the
+            // planner makes progress again.
+            Some((seen, since)) if seen == consumed => {
+                let waited = since.elapsed();
+                self.planner_behind = waited >= PLANNER_BEHIND_AFTER;
+                waited < self.options.planner_wait
             }
             _ => {
-                self.planner_wait_since = Some((key, Instant::now()));
+                self.planner_wait_since = Some((consumed, Instant::now()));
                 true
             }
         }
+    }
+
+    /// The planner has caught up (or is not there): the next wait starts afresh.
+    fn not_waiting(&mut self) -> bool {
+        self.planner_behind = false;
+        false
     }
 
     /// Logs a rejected action with its reason: the first [`LOGGED_REJECTIONS`], then every
@@ -554,11 +587,11 @@ impl<C: Clock> ExecutorService<C> {
         let now = self.clock.now_ns();
         let window = self.stats.take_window();
         let mut report = self.executor.status();
-        if self.planner_wait_since.is_some() && report.fault.is_none() {
-            // Waiting in lockstep for a fresh action: the world stands still, the action has
-            // expired; say so rather than the last tick's state.
+        if self.planner_behind && report.fault.is_none() {
+            // Waiting in lockstep for a planner that is behind: the world stands still; say so
+            // rather than the last tick's state.
             report.state = sg_msgs::ExecutorState::Holding;
-            report.hold_reason = Some(sg_msgs::HoldReason::ActionExpired);
+            report.hold_reason = Some(sg_msgs::HoldReason::PlannerBehind);
             report.action_seq = 0;
         }
         self.status_seq = self.status_seq.wrapping_add(1);

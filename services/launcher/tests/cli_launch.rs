@@ -565,6 +565,7 @@ fn planner_status(status: PlanStatus, stage: u32, mode: &str, psi: f64, seq: u64
         seq,
         stamp_ns: sg_ipc::monotonic_now_ns(),
         based_on_estimate_seq: seq,
+        consumed_estimate_stamp_ns: seq,
         action_seq: if mode.is_empty() { 0 } else { seq },
         plan_time_ns: 30_000,
         psi,

@@ -25,7 +25,7 @@ pub struct Cli {
     #[arg(long, value_name = "N", default_value_t = 0)]
     pub plan_delay_ms: u64,
     /// Sleep between polls while no estimate comes, microseconds.
-    #[arg(long, value_name = "N", default_value_t = 1000)]
+    #[arg(long, value_name = "N", default_value_t = 100)]
     pub poll_interval_us: u64,
     /// Print one line per planning cycle, not only changes.
     #[arg(long)]

@@ -99,6 +99,7 @@ impl Cycle {
             seq,
             stamp_ns,
             based_on_estimate_seq: self.based_on_estimate_seq,
+            consumed_estimate_stamp_ns: self.estimate_stamp_ns,
             action_seq: if self.action.is_some() { action_seq } else { 0 },
             plan_time_ns,
             psi: self.psi(),

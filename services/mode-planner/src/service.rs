@@ -34,7 +34,8 @@ pub struct ServiceOptions {
     /// Debug: sleep this long in every cycle that plans, before publishing (default: 0), to show
     /// that the servo does not notice a slow planner.
     pub plan_delay: Duration,
-    /// Sleep between polls that found no new estimate (default: 1 ms).
+    /// Sleep between polls that found no new estimate (default: 100 µs: in lockstep the
+    /// simulated world waits for the planner to consume each estimate).
     pub poll_interval: Duration,
     /// Print one line per planned cycle to stderr, not only changes (default: false).
     pub verbose: bool,
@@ -44,7 +45,7 @@ impl Default for ServiceOptions {
     fn default() -> Self {
         Self {
             plan_delay: Duration::ZERO,
-            poll_interval: Duration::from_millis(1),
+            poll_interval: Duration::from_micros(100),
             verbose: false,
         }
     }
@@ -108,6 +109,9 @@ pub struct PlannerService {
     action_seq: u64,
     status_seq: u64,
     last_estimate_seq: Option<u64>,
+    /// The last status published (republished, with the consumed estimate's stamp, for every
+    /// estimate that runs no cycle).
+    last_status: Option<PlannerStatus>,
     last_waiting_status: Option<Instant>,
     last_connection_refresh: Option<Instant>,
     last_logged: Option<(PlanStatus, String, u32)>,
@@ -145,6 +149,7 @@ impl PlannerService {
             action_seq: 0,
             status_seq: 0,
             last_estimate_seq: None,
+            last_status: None,
             last_waiting_status: None,
             last_connection_refresh: None,
             last_logged: None,
@@ -191,10 +196,12 @@ impl PlannerService {
                     estimate.seq
                 );
             }
+            self.republish_consumed(estimate.stamp_ns)?;
             return Ok(report);
         }
         let start = Instant::now();
         let Some(mut cycle) = self.planner.on_estimate(&estimate) else {
+            self.republish_consumed(estimate.stamp_ns)?;
             return Ok(report);
         };
         if cycle.action.is_some() && !self.options.plan_delay.is_zero() {
@@ -232,8 +239,25 @@ impl PlannerService {
             plan_time_ns,
         );
         ports::send(&self.status_pub, status)?;
+        self.last_status = Some(status);
         self.log(&cycle, plan_time_ns);
         Ok(report)
+    }
+
+    /// The last status again (new `seq`, same cycle), saying the estimate stamped
+    /// `stamp_ns` was consumed: a lockstep executor waits for this before it answers the state
+    /// that estimate belongs to (`PlannerStatus::consumed_estimate_stamp_ns`).
+    fn republish_consumed(&mut self, stamp_ns: u64) -> Result<(), StepError> {
+        let Some(mut status) = self.last_status else {
+            return Ok(());
+        };
+        self.status_seq += 1;
+        status.seq = self.status_seq;
+        status.stamp_ns = monotonic_now_ns();
+        status.consumed_estimate_stamp_ns = stamp_ns;
+        ports::send(&self.status_pub, status)?;
+        self.last_status = Some(status);
+        Ok(())
     }
 
     /// Steps until `shutdown` is requested, sleeping `poll_interval` between polls that found
@@ -305,6 +329,7 @@ impl PlannerService {
             seq: self.status_seq,
             stamp_ns: monotonic_now_ns(),
             based_on_estimate_seq: 0,
+            consumed_estimate_stamp_ns: 0,
             action_seq: 0,
             plan_time_ns: 0,
             psi: 0.0,

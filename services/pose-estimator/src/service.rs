@@ -107,6 +107,8 @@ pub struct EstimatorService<M> {
     estimator: Estimator<M>,
     options: ServiceOptions,
     last_offered: Option<(u64, u64)>,
+    /// The newest arm state received (read before the action topic: see [`Self::step`]).
+    newest_arm: Option<ArmState>,
     logged: Option<(String, u32)>,
     skip_logged: bool,
     last_refresh: Option<Instant>,
@@ -149,6 +151,7 @@ impl<M: SceneModel> EstimatorService<M> {
             estimator,
             options,
             last_offered: None,
+            newest_arm: None,
             logged: None,
             skip_logged: false,
             last_refresh: None,
@@ -176,6 +179,12 @@ impl<M: SceneModel> EstimatorService<M> {
     /// errors).
     pub fn step(&mut self) -> Result<StepReport, StepError> {
         let mut report = StepReport::default();
+        // The arm state first, the action after: an action the planner published before this
+        // state existed is then already visible, so which action a state is estimated with
+        // does not depend on when this loop happens to poll (lockstep runs repeat bit for bit).
+        if let Some(arm) = newest(&self.arm_sub)? {
+            self.newest_arm = Some(arm);
+        }
         if let Some(action) = newest(&self.action_sub)? {
             if action.validate().is_ok() {
                 self.newest_action = Some(action);
@@ -198,7 +207,7 @@ impl<M: SceneModel> EstimatorService<M> {
             // The first arm state waits (in the topic) for the planner's newest action.
             return Ok(report);
         }
-        let Some(arm) = newest(&self.arm_sub)? else {
+        let Some(arm) = self.newest_arm else {
             return Ok(report);
         };
         let id = (arm.seq, arm.stamp_ns);

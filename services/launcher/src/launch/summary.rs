@@ -718,6 +718,7 @@ mod tests {
             seq: action_seq,
             stamp_ns: 1,
             based_on_estimate_seq: 1,
+            consumed_estimate_stamp_ns: 1,
             action_seq,
             plan_time_ns: 1,
             psi,
