@@ -41,6 +41,12 @@ command -v jq >/dev/null || { echo "jq is needed (apt-get install jq)" >&2; exit
 cargo build --release -q --bins
 sg=target/release/sg
 
+# SVGs are written under a fixed relative path (the tools print the path they wrote) and then
+# moved into the output folder.
+svg=target/golden-svg
+rm -rf "$svg"
+mkdir -p "$svg"
+
 # Runs a command, writing its stdout to $1.out, stderr to $1.err and exit status to $1.rc.
 record() {
   local name="$1"
@@ -49,6 +55,7 @@ record() {
   "$@" >"$out/$name.out" 2>"$out/$name.err"
   echo $? >"$out/$name.rc"
   set -e
+  if compgen -G "$svg/*.svg" >/dev/null; then mv "$svg"/*.svg "$out/"; fi
 }
 
 # The summary without the fields sampled on the wall clock.
@@ -64,28 +71,33 @@ for scene in config/scenes/*.json; do
   record "$s.plan" "$sg" plan "$scene"
   record "$s.plan-table" "$sg" plan "$scene" --format table
   record "$s.plan-authors" "$sg" plan "$scene" --authors-compat
-  record "$s.plot" "$sg" plot "$scene" --svg "$out/$s.plot.svg"
+  record "$s.plot" "$sg" plot "$scene" --svg "$svg/$s.plot.svg"
   mode="$(jq -r '.selected.mode // empty' "$out/$s.plan.out")"
   [[ -n "$mode" ]] || mode="$(jq -r '.candidates[0] // empty' "$out/$s.modes.out")"
   if [[ -n "$mode" ]]; then
     record "$s.optimize" "$sg" optimize "$scene" --mode "$mode" --param hand0.x --iters 40 \
-      --svg "$out/$s.optimize.svg"
+      --svg "$svg/$s.optimize.svg"
     record "$s.sweep" "$sg" sweep "$scene" --mode "$mode" --vary hand0.x=-0.02:0.02 \
-      --samples 64 --seed 11 --svg "$out/$s.sweep.svg"
+      --samples 64 --seed 11 --svg "$svg/$s.sweep.svg"
   fi
 done
 record fig8.optimize "$sg" optimize config/scenes/finger_block_sff.json --mode sff \
-  --param hand0.x --svg "$out/fig8.optimize.svg"
+  --param hand0.x --svg "$svg/fig8.optimize.svg"
 record fig9.sweep "$sg" sweep config/scenes/fig9_step_crawling.json --mode llf \
   --vary env0.x=-0.2:0.2 --vary env1.x=-0.2:env0.x --samples 1000 --seed 7 \
-  --svg "$out/fig9.sweep.svg"
+  --svg "$svg/fig9.sweep.svg"
 record fig9.sweep-grid-hfvc "$sg" sweep config/scenes/fig9_step_crawling.json --mode llf \
   --vary env0.x=-0.2:0.2 --tie env1.x=env0.x-0.1 --grid 21 --hfvc
 
 for task in sim-cube-flip sim-finger-block sim-finger-block-slide; do
   record "$task.launch" "$sg" launch "config/$task.toml" --lockstep --until-done \
-    --timeout-s 600 --iceoryx2-prefix "sg_golden_$$_${task//-/_}_" \
+    --timeout-s 600 --iceoryx2-prefix "sg_gold_$$_${#task}_" \
     --sim-trace "$out/$task.truth.jsonl" --summary-json "$out/$task.summary.json"
+  if [[ "$(cat "$out/$task.launch.rc")" != 0 ]]; then
+    echo "sg launch $task failed:" >&2
+    tail -20 "$out/$task.launch.err" >&2
+    exit 1
+  fi
   # The printed summary and the logs carry wall-clock numbers: keep only the status.
   rm -f "$out/$task.launch.out" "$out/$task.launch.err"
   stable_summary "$out/$task.summary.json" >"$out/$task.summary.stable.json"
