@@ -12,7 +12,7 @@ duration="${1:-60}"
 prefix="sg_rt_$$_"
 setup=config/sim-finger-block.toml
 
-cargo build --release -q -p sg-sim -p sg-hfvc-executor -p sg-launcher
+cargo build --release -q -p sg-sim -p sg-hfvc-executor -p sg
 bin=target/release
 log="$(mktemp -d)"
 trap 'kill $(jobs -p) 2>/dev/null || true; rm -rf "$log"; rm -f /dev/shm/${prefix}* 2>/dev/null || true' EXIT

@@ -13,7 +13,7 @@ setup=config/sim-finger-block.toml
 scene=config/scenes/finger_block_sff.json
 prefix="sg_pivot_$$_"
 
-cargo build --release -q -p sg-sim -p sg-hfvc-executor -p sg-launcher
+cargo build --release -q -p sg-sim -p sg-hfvc-executor -p sg
 bin=target/release
 work="$(mktemp -d)"
 trap 'kill $(jobs -p) 2>/dev/null || true; rm -rf "$work"; rm -f /dev/shm/${prefix}* 2>/dev/null || true' EXIT

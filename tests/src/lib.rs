@@ -233,13 +233,13 @@ impl Drop for TempDir {
 ///
 /// When planning or writing fails.
 pub fn plan_file(scene: &str, dir: &TempDir) -> PathBuf {
-    let request = sg_launcher::plan::PlanRequest {
+    let request = sg_analysis::plan::PlanRequest {
         mode: None,
         settings: sg_mechanics::PlannerSettings::default(),
         repeat: None,
-        format: sg_launcher::plan::OutputFormat::Json,
+        format: sg_analysis::plan::OutputFormat::Json,
     };
-    let json = sg_launcher::plan::run(&workspace().join(scene), &request).expect("sg plan");
+    let json = sg_analysis::plan::run(&workspace().join(scene), &request).expect("sg plan");
     let path = dir.file("plan.json");
     std::fs::write(&path, json).expect("write plan");
     path

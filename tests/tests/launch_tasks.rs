@@ -3,7 +3,7 @@
 //! simulator's truth with no executor fault and the planned modes observed, and a planner
 //! SIGKILLed mid-task makes the executor hold, is restarted by the launcher, and the task still
 //! completes, and a lockstep task is reproducible bit for bit. (The block pivot runs in
-//! services/launcher/tests/cli_launch.rs.)
+//! services/sg/tests/cli_launch.rs.)
 
 use std::time::{Duration, Instant};
 

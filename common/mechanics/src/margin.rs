@@ -12,6 +12,7 @@ use crate::tolerances::Tolerances;
 
 /// Which definition of Φ_g to use (§5.3).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[cfg_attr(feature = "clap", derive(clap::ValueEnum))]
 pub enum PhiGVariant {
     /// As the authors implemented it (default; reproduces the paper's numbers): σ of a
     /// full-dimensional cone is a **sine**, and the σ of a cone equal to the intersection is

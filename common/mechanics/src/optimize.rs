@@ -35,6 +35,7 @@ const TRACE_TOLERANCE: f64 = 1e-9;
 
 /// Which gradient to ascend.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[cfg_attr(feature = "clap", derive(clap::ValueEnum))]
 pub enum Gradient {
     /// The authors' approximate gradient (§10.2); positions only.
     #[default]

@@ -1,7 +1,60 @@
 //! `sg modes SCENE.json`: every enumerated contact mode with its F-feasibility, Φ_g and cone.
 
+use std::path::{Path, PathBuf};
+
 use serde::Serialize;
-use sg_mechanics::{ModeSet, Scene};
+use sg_mechanics::{AnalysisSettings, ModeSet, PhiGVariant, Scene, analyze_modes};
+use thiserror::Error;
+
+use crate::scene_file::{SceneFileError, load_scene};
+
+/// The flags of `sg modes`.
+#[derive(Debug, Clone, clap::Args)]
+pub struct Args {
+    /// Scene file (JSON).
+    pub scene: PathBuf,
+    /// Definition of Φ_g.
+    #[arg(long, value_enum, default_value_t = PhiGVariant::Authors)]
+    pub phi_g: PhiGVariant,
+}
+
+/// Why `sg modes` printed no report.
+#[derive(Debug, Error)]
+#[non_exhaustive]
+pub enum ModesCommandError {
+    /// The scene file could not be used.
+    #[error(transparent)]
+    Scene(#[from] SceneFileError),
+    /// The report could not be serialized.
+    #[error("{}: {source}", path.display())]
+    Json {
+        /// The scene file.
+        path: PathBuf,
+        /// What failed.
+        source: serde_json::Error,
+    },
+}
+
+/// `sg modes SCENE`: the report as pretty JSON.
+///
+/// # Errors
+/// [`ModesCommandError`] naming the file and the problem.
+pub fn run(args: &Args) -> Result<String, ModesCommandError> {
+    report(&args.scene, args.phi_g)
+}
+
+fn report(path: &Path, phi_g: PhiGVariant) -> Result<String, ModesCommandError> {
+    let scene = load_scene(path)?;
+    let settings = AnalysisSettings {
+        phi_g,
+        ..AnalysisSettings::default()
+    };
+    let report = ModesReport::new(&scene, &analyze_modes(&scene, &settings));
+    serde_json::to_string_pretty(&report).map_err(|source| ModesCommandError::Json {
+        path: path.to_owned(),
+        source,
+    })
+}
 
 /// The JSON printed by `sg modes`.
 #[derive(Debug, Clone, PartialEq, Serialize)]

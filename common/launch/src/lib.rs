@@ -1,5 +1,7 @@
-//! `sg launch SETUP.toml`: the process set of a robot setup, supervised (ARCHITECTURE.md §6,
-//! RUNTIME.md §C.5 and §E).
+//! The runtime side of the `sg` command: `sg launch SETUP.toml`, the process set of a robot
+//! setup, supervised (ARCHITECTURE.md, "The planning half and the launcher"; the design's
+//! RUNTIME.md §C.5 and §E), and the operator's commands ([`operator`]: `sg action publish`,
+//! `sg executor arm|disarm`).
 //!
 //! The set, in start order: the driver (`sg-sim --setup SETUP [--lockstep]` when
 //! `process.driver = "sim"`, `sg-arm-driver` for `"ur5e"`), `sg-pose-estimator`,
@@ -29,10 +31,13 @@
 //! The pure parts ([`spec`], [`restart`], [`escalation`], [`summary`], [`mode_match`]) are
 //! unit-tested without processes; [`supervisor`] is the loop wiring them to processes.
 
+pub mod action_file;
 pub mod child;
 pub mod escalation;
 pub mod mode_match;
 pub mod monitor;
+pub mod operator;
+pub mod publish;
 pub mod restart;
 pub mod spec;
 pub mod summary;
@@ -44,6 +49,7 @@ use std::path::PathBuf;
 use std::time::Duration;
 
 use sg_config::Driver;
+use thiserror::Error;
 
 use self::escalation::Escalation;
 use self::summary::EndReason;
@@ -103,6 +109,19 @@ fn seconds(flag: &str, value: f64) -> Result<Duration, String> {
     }
 }
 
+/// Why `sg launch` failed: a bad setup, flag or missing binary (nothing started), a process
+/// that exited and was not restarted, or, with `--until-done`, a task that did not succeed;
+/// the message says which.
+#[derive(Debug, Error)]
+#[error("{0}")]
+pub struct LaunchError(String);
+
+impl From<String> for LaunchError {
+    fn from(message: String) -> Self {
+        Self(message)
+    }
+}
+
 /// Runs `sg launch`: returns the text for stdout (the summary with `--until-done`, else one
 /// line), or the reason the run failed (the summary, if any, is printed first).
 ///
@@ -110,7 +129,7 @@ fn seconds(flag: &str, value: f64) -> Result<Duration, String> {
 ///
 /// A bad setup, flag or missing binary (nothing started), a process that exited and was not
 /// restarted, or, with `--until-done`, a task that did not succeed.
-pub fn run(args: &LaunchArgs) -> Result<String, String> {
+pub fn run(args: &LaunchArgs) -> Result<String, LaunchError> {
     let setup = sg_config::load_robot_setup(&args.setup).map_err(|e| e.to_string())?;
     let timeout = args
         .timeout_s
@@ -120,10 +139,10 @@ pub fn run(args: &LaunchArgs) -> Result<String, String> {
     let grace = seconds("stop-grace-s", args.stop_grace_s)?;
     let simulated = setup.process.driver == Driver::Sim;
     if (args.lockstep || args.realtime || args.sim_trace.is_some()) && !simulated {
-        return Err(
+        return Err(LaunchError(
             "--lockstep, --realtime and --sim-trace need the simulator (process.driver = \"sim\")"
                 .to_owned(),
-        );
+        ));
     }
     let world = setup.load_world().map_err(|e| e.to_string())?;
     // The world file's pacing unless a flag overrides it; the executor must know it (its clock).
@@ -160,7 +179,7 @@ pub fn run(args: &LaunchArgs) -> Result<String, String> {
         None => std::env::current_exe()
             .ok()
             .and_then(|exe| exe.parent().map(PathBuf::from))
-            .ok_or("cannot find the directory of the running sg")?,
+            .ok_or_else(|| "cannot find the directory of the running sg".to_owned())?,
     };
     let binaries = spec::resolve_binaries(&set, &bin_dir).map_err(|e| e.to_string())?;
     let task = task_link::load(&setup.process.task_file);
@@ -223,7 +242,7 @@ pub fn run(args: &LaunchArgs) -> Result<String, String> {
         if args.until_done {
             let _ = writeln!(std::io::stdout().lock(), "{text}");
         }
-        Err(match outcome.end {
+        Err(LaunchError(match outcome.end {
             EndReason::Done if !summary.faults.is_empty() => format!(
                 "the task finished, but the executor faulted ({})",
                 summary
@@ -242,6 +261,6 @@ pub fn run(args: &LaunchArgs) -> Result<String, String> {
             EndReason::Failed => format!("the task failed: {}", outcome.detail),
             EndReason::Timeout => format!("the task did not finish: {}", outcome.detail),
             EndReason::Interrupted | EndReason::ProcessExit => outcome.detail,
-        })
+        }))
     }
 }

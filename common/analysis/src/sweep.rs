@@ -23,11 +23,99 @@ use sg_mechanics::sweep::{
     Evaluate, Range, SampleResult, Sampling, SweepError, SweepResult, SweepSpec, Tie, UpperBound,
     run_sweep,
 };
-use sg_mechanics::{Mode, Parameter, ParameterError, PlannerSettings, Scene};
+use sg_mechanics::{Mode, Parameter, ParameterError, PhiGVariant, PlannerSettings, Scene};
 use thiserror::Error;
 
 use crate::plan::{Num, num};
 use crate::scene_file::{SceneFileError, load_scene};
+
+/// The flags of `sg sweep`.
+#[derive(Debug, Clone, clap::Args)]
+pub struct Args {
+    /// Scene file (JSON); its own values are the nominal point.
+    pub scene: PathBuf,
+    /// The mode evaluated, e.g. `llf`.
+    #[arg(long)]
+    pub mode: String,
+    /// A parameter and its range, `PARAM=LOW:HIGH`; HIGH may name a parameter varied
+    /// earlier (`env1.x=-0.2:env0.x`). Repeat for several.
+    #[arg(long, value_name = "PARAM=LOW:HIGH", required = true)]
+    pub vary: Vec<String>,
+    /// A parameter that moves with a varied one, `PARAM=LEADER+OFFSET` (or `-OFFSET`).
+    #[arg(long, value_name = "PARAM=LEADER+OFFSET")]
+    pub tie: Vec<String>,
+    /// Number of uniform random samples.
+    #[arg(long, default_value_t = 1000, value_parser = clap::value_parser!(u64).range(1..))]
+    pub samples: u64,
+    /// Seed of the SplitMix64 generator.
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+    /// A grid of N points per parameter, both ends included, instead of random samples.
+    #[arg(long, value_name = "N", conflicts_with_all = ["samples", "seed"],
+          value_parser = clap::value_parser!(u64).range(2..))]
+    pub grid: Option<u64>,
+    /// Apply the HFVC planned on the nominal scene to every sample and report Ψ (the
+    /// paper's text) instead of Φ_g alone (the authors' Fig. 9).
+    #[arg(long)]
+    pub hfvc: bool,
+    /// Worker threads (default: the available parallelism).
+    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u64).range(1..))]
+    pub threads: Option<u64>,
+    /// Also write a scatter plot of the first two varied parameters (SVG).
+    #[arg(long, value_name = "FILE")]
+    pub svg: Option<PathBuf>,
+    /// The authors' pipeline for `--hfvc` (as for `sg plan`).
+    #[arg(long)]
+    pub authors_compat: bool,
+    /// Definition of Φ_g.
+    #[arg(long, value_enum, default_value_t = PhiGVariant::Authors)]
+    pub phi_g: PhiGVariant,
+}
+
+impl Args {
+    /// The request these flags make.
+    pub fn request(&self) -> SweepRequest {
+        let size = |n: u64| usize::try_from(n).unwrap_or(usize::MAX);
+        SweepRequest {
+            mode: self.mode.clone(),
+            vary: self.vary.clone(),
+            ties: self.tie.clone(),
+            sampling: match self.grid {
+                Some(n) => Sampling::Grid { per_axis: size(n) },
+                None => Sampling::Uniform {
+                    samples: size(self.samples),
+                    seed: self.seed,
+                },
+            },
+            evaluate: if self.hfvc {
+                Evaluate::PsiWithNominalHfvc
+            } else {
+                Evaluate::PhiG
+            },
+            settings: crate::plan::planner_settings(self.authors_compat, self.phi_g),
+            threads: self.threads.map_or_else(
+                || std::thread::available_parallelism().map_or(1, usize::from),
+                size,
+            ),
+            svg: self.svg.clone(),
+        }
+    }
+
+    /// Runs the sweep, with a progress bar only for a person watching (never into a pipe or
+    /// a file).
+    ///
+    /// # Errors
+    /// [`SweepCommandError`] naming the file and the problem.
+    pub fn run(&self) -> Result<String, SweepCommandError> {
+        let progress: &(dyn Fn(usize, usize) + Sync) =
+            if std::io::IsTerminal::is_terminal(&std::io::stderr()) {
+                &terminal_progress
+            } else {
+                &|_, _| {}
+            };
+        run(&self.scene, &self.request(), progress)
+    }
+}
 
 /// What `sg sweep` was asked to do, apart from the scene file.
 #[derive(Debug, Clone, PartialEq)]

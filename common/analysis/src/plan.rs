@@ -8,7 +8,8 @@ use std::time::Instant;
 use crate::mode_arg::{ModeArgError, parse_mode};
 use serde::Serialize;
 use sg_mechanics::{
-    CandidateOutcome, Mode, Plan, PlanError, PlannerSettings, Scene, Solution, plan, stamp_mode,
+    CandidateOutcome, Mode, PhiGVariant, Plan, PlanError, PlannerSettings, Scene, Solution, plan,
+    stamp_mode,
 };
 use thiserror::Error;
 
@@ -321,13 +322,60 @@ fn fmt_vec(v: &[Num]) -> String {
 }
 
 /// Output format of `sg plan`.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, clap::ValueEnum)]
 pub enum OutputFormat {
-    /// Pretty JSON ([`PlanReport`]).
+    /// Pretty JSON.
     #[default]
     Json,
-    /// [`PlanReport::to_table`].
+    /// A human-readable table.
     Table,
+}
+
+/// The flags of `sg plan`.
+#[derive(Debug, Clone, clap::Args)]
+pub struct Args {
+    /// Scene file (JSON) with a goal.
+    pub scene: PathBuf,
+    /// Plan only this goal mode (Procedure WrenchStamping), e.g. `sfff`.
+    #[arg(long)]
+    pub mode: Option<String>,
+    /// The authors' pipeline: no goal-consistency check, their least-squares V-test,
+    /// zero-margin modes kept.
+    #[arg(long)]
+    pub authors_compat: bool,
+    /// Definition of Φ_g.
+    #[arg(long, value_enum, default_value_t = PhiGVariant::Authors)]
+    pub phi_g: PhiGVariant,
+    /// Output format.
+    #[arg(long, value_enum, default_value_t = OutputFormat::Json)]
+    pub format: OutputFormat,
+    /// Run the planning call N times and report its median and p90 time.
+    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u32).range(1..))]
+    pub repeat: Option<u32>,
+}
+
+/// The planner settings the flags `--authors-compat` and `--phi-g` choose (shared with
+/// `sg sweep --hfvc`).
+pub fn planner_settings(authors_compat: bool, phi_g: PhiGVariant) -> PlannerSettings {
+    let mut settings = if authors_compat {
+        PlannerSettings::authors_compat()
+    } else {
+        PlannerSettings::default()
+    };
+    settings.analysis.phi_g = phi_g;
+    settings
+}
+
+impl Args {
+    /// The request these flags make.
+    pub fn request(&self) -> PlanRequest {
+        PlanRequest {
+            mode: self.mode.clone(),
+            settings: planner_settings(self.authors_compat, self.phi_g),
+            repeat: self.repeat.map(|n| n as usize),
+            format: self.format,
+        }
+    }
 }
 
 /// What `sg plan` was asked to do, apart from the scene file.

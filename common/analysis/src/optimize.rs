@@ -16,6 +16,57 @@ use crate::mode_arg::{ModeArgError, parse_mode};
 use crate::named::Named;
 use crate::scene_file::{SceneFileError, load_scene};
 
+/// The flags of `sg optimize`.
+#[derive(Debug, Clone, clap::Args)]
+pub struct Args {
+    /// Scene file (JSON).
+    pub scene: PathBuf,
+    /// The goal mode whose Φ_g is maximized, e.g. `sff`.
+    #[arg(long)]
+    pub mode: String,
+    /// A parameter to optimize (`hand0.x`, `env1.y`, `hand0.mu`, ...); repeat for several.
+    #[arg(long = "param", required = true)]
+    pub params: Vec<String>,
+    /// Which gradient: the authors' approximation (reproduces their runs) or the exact one.
+    #[arg(long, value_enum, default_value_t = Gradient::Authors)]
+    pub gradient: Gradient,
+    /// Iteration limit.
+    #[arg(long, default_value_t = 200)]
+    pub iters: usize,
+    /// Step δ of X ← X + δ·∇Φ_g.
+    #[arg(long, default_value_t = 0.002)]
+    pub step: f64,
+    /// Take back and halve a step that lowers Φ_g (instead of a fixed step).
+    #[arg(long)]
+    pub backtracking: bool,
+    /// Stop after N iterations without improvement.
+    #[arg(long, value_name = "N")]
+    pub plateau: Option<usize>,
+    /// Also draw Φ_g and the parameters against iteration (like the paper's Fig. 8).
+    #[arg(long, value_name = "FILE")]
+    pub svg: Option<PathBuf>,
+}
+
+impl Args {
+    /// The request these flags make.
+    pub fn request(&self) -> OptimizeRequest {
+        OptimizeRequest {
+            mode: self.mode.clone(),
+            params: self.params.clone(),
+            gradient: self.gradient,
+            iterations: self.iters,
+            step: self.step,
+            step_policy: if self.backtracking {
+                StepPolicy::Backtracking
+            } else {
+                StepPolicy::Fixed
+            },
+            plateau: self.plateau,
+            svg: self.svg.clone(),
+        }
+    }
+}
+
 /// What `sg optimize` was asked.
 #[derive(Debug, Clone, PartialEq)]
 pub struct OptimizeRequest {

@@ -1552,6 +1552,29 @@ impl ConePicture {
 // The command
 // ---------------------------------------------------------------------------------------------
 
+/// The flags of `sg plot`.
+#[derive(Debug, Clone, clap::Args)]
+pub struct Args {
+    /// Scene file (JSON).
+    pub scene: PathBuf,
+    /// Highlight and stamp this mode (Procedure WrenchStamping) instead of Algorithm 1.
+    #[arg(long)]
+    pub mode: Option<String>,
+    /// The SVG file to write.
+    #[arg(long, value_name = "FILE")]
+    pub svg: PathBuf,
+}
+
+impl Args {
+    /// The request these flags make.
+    pub fn request(&self) -> PlotRequest {
+        PlotRequest {
+            mode: self.mode.clone(),
+            svg: self.svg.clone(),
+        }
+    }
+}
+
 /// What `sg plot` was asked to do, apart from the scene file.
 #[derive(Debug, Clone, PartialEq)]
 pub struct PlotRequest {
