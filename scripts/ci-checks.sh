@@ -22,10 +22,30 @@ echo "== cargo fmt --all --check"
 cargo fmt --all --check
 echo "== cargo clippy --workspace --all-targets -- -D warnings"
 cargo clippy --workspace --all-targets -- -D warnings
-echo "== the servo must not link the planner's solver stack (ARCHITECTURE.md §2)"
-if cargo tree -p sg-hfvc-executor -e normal --prefix none | grep -E '^(clarabel|sg-mechanics) ' ; then
-  echo "sg-hfvc-executor depends on the solver stack (see above)" >&2
+echo "== the toolchain: the workspace declares the rust-version it is tested with"
+declared="$(sed -n 's/^rust-version = "\(.*\)"/\1/p' Cargo.toml)"
+actual="$(rustc --version | sed 's/^rustc \([0-9]*\.[0-9]*\).*/\1/')"
+echo "declared rust-version $declared, testing with rustc $(rustc --version)"
+if [[ "$actual" != "$declared" ]]; then
+  echo "rustc $actual is not the declared rust-version $declared: test with $declared, or" \
+    "declare the toolchain this CI tests with (Cargo.toml [workspace.package])" >&2
   exit 1
 fi
+echo "== the servo half must not link the planning stack (ARCHITECTURE.md, the two halves)"
+# The servo half: the executor, the simulator (the driver's stand-in), the real-robot driver
+# and the plumbing they share. None of them may depend on the planning stack: the mechanics
+# library, the task and analysis crates, plotters, or clarabel -- except the simulator, whose
+# quasi-static physics step is itself a QP solved by clarabel (the world, not the planner).
+planning='^(sg-mechanics|sg-task|sg-analysis|plotters|clarabel) '
+for crate in sg-hfvc-executor sg-sim sg-arm-driver sg-msgs sg-ipc sg-config; do
+  forbidden="$planning"
+  [[ "$crate" == sg-sim ]] && forbidden='^(sg-mechanics|sg-task|sg-analysis|plotters) '
+  if cargo tree -p "$crate" -e normal --prefix none | grep -E "$forbidden"; then
+    echo "$crate (servo half) depends on the planning stack (see above)" >&2
+    exit 1
+  fi
+done
+echo "== RUSTDOCFLAGS=-D warnings cargo doc --workspace --no-deps"
+RUSTDOCFLAGS="-D warnings" cargo doc --workspace --no-deps --quiet
 echo "== cargo test --workspace (the README's test command)"
 cargo test --workspace

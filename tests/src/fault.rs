@@ -295,7 +295,7 @@ impl Outcome {
     }
 }
 
-/// The pid the launcher logged for `label` ("[launch] planner started (pid N)"), the newest.
+/// The pid the launcher logged for `label` (`[launch] planner started (pid N)`), the newest.
 #[must_use]
 pub fn logged_pid(stderr: &str, label: &str) -> Option<u32> {
     stderr

@@ -15,7 +15,7 @@ pub const QUATERNION_TOLERANCE: f64 = 1e-6;
 /// The UR link over RTDE (TCP port 30004) with the driver's URScript servo program.
 ///
 /// The driver streams pose set-points through RTDE input registers read by a small URScript
-/// program it uploads (`sg-arm-driver`'s `ur_script` module): one binary TCP connection for
+/// program it uploads (`sg-arm-driver`'s `ur::script` module): one binary TCP connection for
 /// state and commands, paced by the controller's own 500 Hz output packages, with a stop in the
 /// controller itself when the set-points stop changing. The program servos with
 /// `servoj(get_inverse_kin(target), t = 1/rates.servo_hz, lookahead_time, gain)`.

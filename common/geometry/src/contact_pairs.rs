@@ -428,7 +428,7 @@ impl ContactBodies<'_> {
 
     /// The pairs inside `window`, in discovery order ([`ContactBodies::features`]), without
     /// the phantom pairs of a pointed feature (a segment or palm end, the finger) that is not
-    /// inside the object ([`PointedFeature`]).
+    /// inside the object (`PointedFeature`).
     pub fn detect(&self, window: &GapWindow) -> Vec<ContactGeometry> {
         let all: Vec<ContactGeometry> = self
             .features()

@@ -59,7 +59,7 @@ pub fn line(text: std::fmt::Arguments<'_>) {
     let _ = writeln!(std::io::stderr().lock(), "{text}");
 }
 
-/// `eprintln!` without the panic: [`line`] with `format!` arguments.
+/// `eprintln!` without the panic: [`line()`] with `format!` arguments.
 #[macro_export]
 macro_rules! say {
     ($($arg:tt)*) => {

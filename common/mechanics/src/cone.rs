@@ -168,7 +168,7 @@ impl Cone3 {
         let (rank, plane_normal) = rank_and_plane(&units, tolerances.rank);
         let supports = |n: &Vector3<f64>| units.iter().all(|g| n.dot(g) >= -tolerances.support);
         let mut half_spaces = SmallVec::new();
-        let normal_dedup = 1e-9;
+        let normal_dedup = tolerances.normal_dedup;
         match (rank, plane_normal) {
             (3, _) => {
                 for (a, ga) in units.iter().enumerate() {

@@ -135,7 +135,12 @@ pub fn is_v_feasible_for(
 ) -> Result<bool, FeasibilityError> {
     let tol = tolerances.positive_margin; // the authors' TOL = 1e-7
     match test {
-        VTest::Lp => lp_test(&constraints.free_motions, inequality_on_free, hfvc, tol),
+        VTest::Lp => lp_test(
+            &constraints.free_motions,
+            inequality_on_free,
+            hfvc,
+            tolerances,
+        ),
         VTest::Authors => Ok(authors_test(&constraints.rows, N_u, hfvc, tol)?),
     }
 }
@@ -144,12 +149,13 @@ fn lp_test(
     U: &DMatrix<f64>,
     A_free: &DMatrix<f64>,
     hfvc: &Hfvc,
-    tol: f64,
+    tolerances: &Tolerances,
 ) -> Result<bool, FeasibilityError> {
+    let tol = tolerances.positive_margin;
     if let Some(verdict) = lp_test_one_command(U, A_free, hfvc, tol) {
         return Ok(verdict);
     }
-    lp_test_general(U, A_free, hfvc, tol)
+    lp_test_general(U, A_free, hfvc, tolerances)
 }
 
 /// [`lp_test`] for any number of commands and free motions.
@@ -157,8 +163,9 @@ fn lp_test_general(
     U: &DMatrix<f64>,
     A_free: &DMatrix<f64>,
     hfvc: &Hfvc,
-    tol: f64,
+    tolerances: &Tolerances,
 ) -> Result<bool, FeasibilityError> {
+    let tol = tolerances.positive_margin;
     let w = DVector::from_column_slice(&hfvc.w_av);
     let k = U.ncols();
     if k == 0 {
@@ -213,7 +220,7 @@ fn lp_test_general(
         // |y| ≤ ‖V − v₀‖₂ ≤ 2√6·B inside the box: this bound never binds.
         bound: 6.0 * VELOCITY_BOX,
     };
-    Ok(match max_common_slack(&problem, d)? {
+    Ok(match max_common_slack(&problem, d, tolerances)? {
         LpOutcome::Optimal(t) => t >= -tol,
         LpOutcome::Infeasible => false,
     })
@@ -353,9 +360,9 @@ mod tests {
             // An orthogonal R_a whose last row is the velocity direction.
             let r_a = Matrix3::new(c, -s, 0.0, s * ct, c * ct, -st, s * st, c * st, ct);
             let hfvc = Hfvc { n_af: 2, n_av: 1, r_a, r_a_inv: r_a.transpose(), w_av: vec![w] };
-            let tol = 1e-7;
-            if let Some(fast) = lp_test_one_command(&U, &A_free, &hfvc, tol) {
-                let general = lp_test_general(&U, &A_free, &hfvc, tol).expect("decided");
+            let tolerances = Tolerances::DEFAULT;
+            if let Some(fast) = lp_test_one_command(&U, &A_free, &hfvc, tolerances.positive_margin) {
+                let general = lp_test_general(&U, &A_free, &hfvc, &tolerances).expect("decided");
                 prop_assert_eq!(fast, general);
             }
         }

@@ -11,9 +11,7 @@ use nalgebra::{DMatrix, DVector, Matrix3, RowVector3};
 use thiserror::Error;
 
 use crate::linalg::{NoConvergence, RankTolerance, Svd, is_consistent, null_space, vstack};
-
-/// Absolute singular-value tolerance of the goal-consistency check (§6.5).
-const CONSISTENCY_TOLERANCE: f64 = 1e-7;
+use crate::tolerances::Tolerances;
 
 /// A hybrid force-velocity control in the scaled space.
 #[derive(Debug, Clone, PartialEq)]
@@ -84,7 +82,7 @@ impl From<NoConvergence> for HfvcRejection {
 }
 
 /// Whether `N V = 0, G_s V = b` is solvable: `rank([N 0; G_s b]) = rank([N; G_s])` with an
-/// absolute tolerance of 1e-7 on the singular values (§6.5).
+/// absolute tolerance of [`Tolerances::goal_consistency`] on the singular values (§6.5).
 ///
 /// # Errors
 /// [`NoConvergence`] on non-finite input.
@@ -92,16 +90,21 @@ pub fn goal_is_consistent(
     N: &DMatrix<f64>,
     G_s: &DMatrix<f64>,
     b: &DVector<f64>,
+    tolerances: &Tolerances,
 ) -> Result<bool, NoConvergence> {
     let free = Svd::right(N)?.null_space(RankTolerance::Matlab)?;
-    reduced_goal_consistent(&(G_s * &free), b)
+    reduced_goal_consistent(&(G_s * &free), b, tolerances)
 }
 
-/// `rank([GU b]) = rank(GU)` (absolute 1e-7): the goal restricted to the free motions `U` of
+/// `rank([GU b]) = rank(GU)` (absolute [`Tolerances::goal_consistency`]): the goal restricted to the free motions `U` of
 /// the contacts (`V = U z`) is solvable. Equivalent to the full test of [`goal_is_consistent`]
 /// because `N V = 0 ⇔ V = U z`.
-fn reduced_goal_consistent(GU: &DMatrix<f64>, b: &DVector<f64>) -> Result<bool, NoConvergence> {
-    is_consistent(GU, b, CONSISTENCY_TOLERANCE)
+fn reduced_goal_consistent(
+    GU: &DMatrix<f64>,
+    b: &DVector<f64>,
+    tolerances: &Tolerances,
+) -> Result<bool, NoConvergence> {
+    is_consistent(GU, b, tolerances.goal_consistency)
 }
 
 /// The contact constraints of a mode, decomposed once and reused for every goal: the rows
@@ -205,8 +208,15 @@ pub fn solve_hfvc(
     G_s: &DMatrix<f64>,
     b: &DVector<f64>,
     check_goal_consistency: bool,
+    tolerances: &Tolerances,
 ) -> Result<Hfvc, HfvcRejection> {
-    solve_hfvc_for(&ModeConstraints::new(N)?, G_s, b, check_goal_consistency)
+    solve_hfvc_for(
+        &ModeConstraints::new(N)?,
+        G_s,
+        b,
+        check_goal_consistency,
+        tolerances,
+    )
 }
 
 /// [`solve_hfvc`] on already decomposed constraints. Everything is computed on the free
@@ -229,11 +239,12 @@ pub fn solve_hfvc_for(
     G_s: &DMatrix<f64>,
     b: &DVector<f64>,
     check_goal_consistency: bool,
+    tolerances: &Tolerances,
 ) -> Result<Hfvc, HfvcRejection> {
     let U = &constraints.free_motions;
     let N = &constraints.rows;
     let GU = G_s * U;
-    let consistent = reduced_goal_consistent(&GU, b)?;
+    let consistent = reduced_goal_consistent(&GU, b, tolerances)?;
     if check_goal_consistency && !consistent {
         return Err(HfvcRejection::GoalInconsistent);
     }

@@ -1,5 +1,15 @@
 //! Procedure WrenchStamping and Algorithm 1: the most robust contact mode for a velocity goal
-//! and its hybrid force-velocity control (`ALGORITHMS.md` §9; the paper's §V).
+//! and its hybrid force-velocity control (`ALGORITHMS.md` §9; the paper's §IV-D and §V-A).
+//!
+//! The three entry points share one `Context` (built once per scene: Algorithm 1's lines
+//! 1–3, which are Procedure WrenchStamping's lines 3–11 done for every mode at once) and
+//! differ only in which goal modes they stamp:
+//!
+//! - [`plan`]: Algorithm 1, WrenchStamping for every record (lines 4–7), the largest Ψ wins
+//!   (line 8);
+//! - [`stamp_mode`]: Procedure WrenchStamping for one given goal mode;
+//! - [`stamp_mode_with_hfvc`]: WrenchStamping from line 2 on, under a given HFVC instead of
+//!   the one of line 1 (a nominal scene's control applied to a perturbed one, Fig. 9).
 
 #![allow(non_snake_case)]
 
@@ -16,9 +26,7 @@ use crate::jacobian::ContactJacobians;
 use crate::mode::Mode;
 use crate::scene::{Scene, VelocityGoal};
 use crate::stamping::force_command;
-
-/// Ψ values closer than this are a tie, won by the mode that comes first in enumeration order.
-pub const PSI_TIE: f64 = 1e-9;
+use crate::tolerances::Tolerances;
 
 /// Settings of Algorithm 1.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -60,26 +68,21 @@ impl PlannerSettings {
 
 /// Why a candidate goal mode has no solution.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Error)]
+#[error("{}", self.reason())]
 #[non_exhaustive]
 pub enum Rejection {
     /// Its velocity constraints contradict the goal (§6.5).
-    #[error("goal_inconsistent")]
     GoalInconsistent,
     /// Hybrid servoing found no HFVC (§6.2).
-    #[error("no_hfvc")]
     NoHfvc(HfvcRejection),
     /// The velocity-controlled directions push into the all-fixed cone (§7.1).
-    #[error("crashing")]
     Crashing,
     /// The goal mode itself is not V-feasible under its HFVC (§7.2).
-    #[error("goal_v_infeasible")]
     GoalVInfeasible,
     /// No force command separates it from the V-feasible competitors (§8).
-    #[error("f_indistinguishable")]
     FIndistinguishable,
     /// (`stamp_mode` only) the mode is not among the records: not enumerated, not F-feasible,
     /// or with no positive Φ_g.
-    #[error("not_a_candidate")]
     NotACandidate,
 }
 
@@ -235,7 +238,8 @@ impl Plan {
     }
 }
 
-/// A record of the wrench-cone filter (§9.1 B): an F-feasible mode with its margin and rows.
+/// A record of the wrench-cone filter (Procedure WrenchStamping lines 4–11, §9.1 B): an
+/// F-feasible mode with its margin and rows.
 struct Record<'a> {
     index: usize,
     mode: &'a Mode,
@@ -249,10 +253,35 @@ struct Record<'a> {
     inequality_on_free: DMatrix<f64>,
 }
 
+/// What Procedure WrenchStamping concluded for one goal mode.
+// By value on purpose: it is returned once per candidate and unpacked at once, so boxing the
+// solution would only add an allocation to the planning loop.
+#[allow(clippy::large_enum_variant)]
+#[derive(Debug, Clone, PartialEq)]
+enum Stamped {
+    /// It ran to line 24: a control and its margin Ψ.
+    Solved(Solution),
+    /// It returned ∅ (or the mode was never a candidate), for this reason.
+    Rejected(Rejection),
+}
+
+impl Stamped {
+    /// As [`CandidateOutcome::result`] states it.
+    fn into_result(self) -> Result<Solution, Rejection> {
+        match self {
+            Stamped::Solved(solution) => Ok(solution),
+            Stamped::Rejected(rejection) => Err(rejection),
+        }
+    }
+}
+
 fn rows_matrix(rows: &[RowVector6<f64>]) -> DMatrix<f64> {
     DMatrix::from_fn(rows.len(), 6, |i, j| rows[i][j])
 }
 
+/// Procedure WrenchStamping lines 4–11 for every enumerated mode (Algorithm 1 line 3): keep
+/// the F-feasible ones (line 5) with a positive Φ_g (lines 6–7) and assemble their rows
+/// (line 8).
 fn records<'a>(
     modes: &'a ModeSet,
     jacobians: &ContactJacobians,
@@ -302,105 +331,136 @@ fn scaled_goal(goal: &VelocityGoal, length: f64) -> (DMatrix<f64>, DVector<f64>)
     (g, DVector::from_column_slice(&goal.b))
 }
 
-/// Everything Algorithm 1 needs about one scene, computed once.
+/// Everything Procedure WrenchStamping needs about one scene, computed once and shared by
+/// every goal mode it stamps.
 struct Context<'a> {
+    /// Every enumerated mode (Algorithm 1 line 2).
+    modes: &'a ModeSet,
+    /// The F-feasible modes with a positive Φ_g, 𝕄 (Algorithm 1 line 3).
     records: Vec<Record<'a>>,
     /// The cones of all environment and of all hand edges, and `C_AF`, their intersection
-    /// (unless it contains a line; then the crash check intersects with both).
+    /// (Algorithm 1 line 1; unless it contains a line: then the crash check intersects with
+    /// both).
     all_env: Cone3,
     all_hand: Cone3,
     all_fixed: Option<Cone3>,
+    /// The goal `G_s V = b` in the scaled space.
     g_s: DMatrix<f64>,
     b: DVector<f64>,
     scene: &'a Scene,
     settings: &'a PlannerSettings,
 }
 
-impl Context<'_> {
+impl<'a> Context<'a> {
+    /// Algorithm 1 lines 1–3 for `scene`, with the goal `(g_s, b)`.
+    fn new(
+        scene: &'a Scene,
+        settings: &'a PlannerSettings,
+        jacobians: &ContactJacobians,
+        modes: &'a ModeSet,
+        (g_s, b): (DMatrix<f64>, DVector<f64>),
+    ) -> Result<Self, PlanError> {
+        let tolerances = &settings.analysis.tolerances;
+        // Line 1: C_AF = C_e ∩ C_h.
+        let (all_env, all_hand) =
+            jacobians
+                .all_edge_cones(tolerances)
+                .map_err(|source| PlanError::Cone {
+                    source,
+                    note: scene.extreme_input_note(),
+                })?;
+        // Lines 2–3: the records 𝕄.
+        let records = records(modes, jacobians, scene, settings)?;
+        let all_fixed = all_env.intersection(&all_hand, tolerances).ok();
+        Ok(Self {
+            modes,
+            records,
+            all_env,
+            all_hand,
+            all_fixed,
+            g_s,
+            b,
+            scene,
+            settings,
+        })
+    }
+
+    fn tolerances(&self) -> &Tolerances {
+        &self.settings.analysis.tolerances
+    }
+
     /// Procedure WrenchStamping for record `r` (§9.1 C).
-    fn stamp(&self, r: &Record<'_>) -> Result<Result<Solution, Rejection>, PlanError> {
+    fn stamp(&self, r: &Record<'_>) -> Result<Stamped, PlanError> {
+        // Line 1: hybrid servoing with N_m*, G, b_G. (Rejecting a goal that contradicts the
+        // mode's contacts is ours, §6.5; the paper's least-squares compromise is
+        // `check_goal_consistency = false`.)
         let hfvc = match solve_hfvc_for(
             &r.constraints,
             &self.g_s,
             &self.b,
             self.settings.check_goal_consistency,
+            self.tolerances(),
         ) {
             Ok(h) => h,
-            Err(HfvcRejection::GoalInconsistent) => return Ok(Err(Rejection::GoalInconsistent)),
-            Err(e) => return Ok(Err(Rejection::NoHfvc(e))),
+            Err(HfvcRejection::GoalInconsistent) => {
+                return Ok(Stamped::Rejected(Rejection::GoalInconsistent));
+            }
+            Err(e) => return Ok(Stamped::Rejected(Rejection::NoHfvc(e))),
         };
         self.assess(r, hfvc)
     }
 
-    /// Procedure WrenchStamping after the HFVC (§9.1 C from the crash check on): crashing,
-    /// V-feasibility of the goal and of every other record, the force command and Ψ.
-    fn assess(&self, r: &Record<'_>, hfvc: Hfvc) -> Result<Result<Solution, Rejection>, PlanError> {
-        let tol = &self.settings.analysis.tolerances;
+    /// Procedure WrenchStamping from line 2 on, under `hfvc`: the crash check, V-feasibility
+    /// of the goal and of every other record, the force command and Ψ.
+    fn assess(&self, r: &Record<'_>, hfvc: Hfvc) -> Result<Stamped, PlanError> {
+        let tol = self.tolerances();
+        // Line 2: crashing, eqs. (11)–(12).
         let crashing = match &self.all_fixed {
             Some(c_af) => is_crashing(&hfvc, c_af, tol),
             None => is_crashing_into(&hfvc, &self.all_env, &self.all_hand, tol),
         };
         if crashing {
-            return Ok(Err(Rejection::Crashing));
+            return Ok(Stamped::Rejected(Rejection::Crashing));
         }
-        let feasible = |n: &Record<'_>| {
-            is_v_feasible_for(
-                &n.constraints,
-                &n.inequality,
-                &n.inequality_on_free,
-                &hfvc,
-                self.settings.v_test,
-                tol,
-            )
-            .map_err(|source| PlanError::Feasibility {
-                mode: r.mode.to_string(),
-                source,
-                note: self.scene.extreme_input_note(),
-            })
-        };
-        // The goal first: if it is not V-feasible the others need not be tested.
-        if !feasible(r)? {
-            return Ok(Err(Rejection::GoalVInfeasible));
+        // Lines 3–11 ran once for every mode: the records.
+        // Lines 13–15: V-feasibility, eqs. (7) and (9). The goal first (§9.1 C): if it is not
+        // V-feasible under its own control, the others need not be tested.
+        if !self.v_feasible(r, r, &hfvc)? {
+            return Ok(Stamped::Rejected(Rejection::GoalVInfeasible));
         }
         let mut competitors = Vec::new();
         for n in self.records.iter().filter(|n| n.index != r.index) {
-            if feasible(n)? {
+            if self.v_feasible(r, n, &hfvc)? {
                 competitors.push(n);
             }
         }
+        // Lines 16–23: project the goal's and the competitors' cones onto the force-controlled
+        // subspace, take their difference, pick η_af in it and compute Φ_c.
         let competitor_cones: Vec<&Cone3> = competitors.iter().map(|n| n.cone).collect();
-        let Ok(force) = force_command(&hfvc, r.cone, &competitor_cones, self.scene.force_magnitude)
-        else {
-            return Ok(Err(Rejection::FIndistinguishable));
+        let Ok(force) = force_command(
+            &hfvc,
+            r.cone,
+            &competitor_cones,
+            self.scene.force_magnitude,
+            tol,
+        ) else {
+            return Ok(Stamped::Rejected(Rejection::FIndistinguishable));
         };
+        // Line 24: Ψ = min(Φ_c, Φ_g), eq. (18).
         let psi = force.phi_c.min(r.phi_g);
+        let competitors = competitors.iter().map(|n| n.index).collect();
         let length = self.scene.characteristic_length;
-        let s_v = Matrix3::from_diagonal(&Vector3::new(1.0, 1.0, length));
-        let s_f = Matrix3::from_diagonal(&Vector3::new(1.0, 1.0, 1.0 / length));
-        let mut velocity_coords = Vector3::zeros();
-        let mut force_coords = Vector3::zeros();
-        for (i, w) in hfvc.w_av.iter().enumerate() {
-            velocity_coords[hfvc.n_af + i] = *w;
-        }
-        for (i, eta) in force.eta_af.iter().enumerate() {
-            force_coords[i] = *eta;
-        }
-        let hand_twist = s_f * hfvc.r_a_inv * velocity_coords; // S_v⁻¹ = S_f
-        let hand_wrench = s_v * hfvc.r_a_inv * force_coords;
-        let solution = Solution {
-            twist_basis: hfvc.r_a * s_v,
-            wrench_basis: hfvc.r_a * s_f,
+        let solution = Solution::in_physical_units(
             hfvc,
-            eta_af: force.eta_af,
-            phi_g: r.phi_g,
-            phi_c: force.phi_c,
+            force.eta_af,
+            r,
+            force.phi_c,
             psi,
-            competitors: competitors.iter().map(|n| n.index).collect(),
-            hand_twist,
-            hand_wrench,
-        };
+            competitors,
+            length,
+        );
         match solution.first_non_finite() {
-            None => Ok(Ok(solution)),
+            None => Ok(Stamped::Solved(solution)),
             Some(quantity) => Err(PlanError::NonFinite {
                 mode: r.mode.to_string(),
                 quantity,
@@ -408,9 +468,106 @@ impl Context<'_> {
             }),
         }
     }
+
+    /// Whether record `n` is V-feasible under `hfvc` (line 14), for the candidate `r`.
+    fn v_feasible(&self, r: &Record<'_>, n: &Record<'_>, hfvc: &Hfvc) -> Result<bool, PlanError> {
+        is_v_feasible_for(
+            &n.constraints,
+            &n.inequality,
+            &n.inequality_on_free,
+            hfvc,
+            self.settings.v_test,
+            self.tolerances(),
+        )
+        .map_err(|source| PlanError::Feasibility {
+            mode: r.mode.to_string(),
+            source,
+            note: self.scene.extreme_input_note(),
+        })
+    }
+
+    /// The outcome of every record stamped by `stamp` (Algorithm 1 lines 4–7).
+    fn every_record(
+        &self,
+        stamp: impl Fn(&Record<'_>) -> Result<Stamped, PlanError>,
+    ) -> Result<Vec<CandidateOutcome>, PlanError> {
+        self.records
+            .iter()
+            .map(|r| {
+                Ok(CandidateOutcome {
+                    mode_index: Some(r.index),
+                    mode: r.mode.clone(),
+                    phi_g: Some(r.phi_g),
+                    result: stamp(r)?.into_result(),
+                })
+            })
+            .collect()
+    }
+
+    /// The outcome of one given goal mode: stamped by `stamp` if it is a record, else
+    /// [`Rejection::NotACandidate`].
+    fn one_mode(
+        &self,
+        mode: &Mode,
+        stamp: impl FnOnce(&Record<'_>) -> Result<Stamped, PlanError>,
+    ) -> Result<CandidateOutcome, PlanError> {
+        let index = self.modes.modes.iter().position(|m| &m.mode == mode);
+        let record = self.records.iter().find(|r| Some(r.index) == index);
+        Ok(match (index, record) {
+            (Some(i), Some(r)) => CandidateOutcome {
+                mode_index: Some(i),
+                mode: mode.clone(),
+                phi_g: Some(r.phi_g),
+                result: stamp(r)?.into_result(),
+            },
+            (i, _) => CandidateOutcome {
+                mode_index: i,
+                mode: mode.clone(),
+                phi_g: i.and_then(|i| self.modes.modes[i].phi_g()),
+                result: Err(Rejection::NotACandidate),
+            },
+        })
+    }
 }
 
 impl Solution {
+    /// The solution of record `r` under `hfvc` with its force command, and the control in
+    /// physical units (§9.3: `S_v = diag(1, 1, L)`, `S_f = diag(1, 1, 1/L)`).
+    fn in_physical_units(
+        hfvc: Hfvc,
+        eta_af: Vec<f64>,
+        r: &Record<'_>,
+        phi_c: f64,
+        psi: f64,
+        competitors: Vec<usize>,
+        length: f64,
+    ) -> Self {
+        let s_v = Matrix3::from_diagonal(&Vector3::new(1.0, 1.0, length));
+        let s_f = Matrix3::from_diagonal(&Vector3::new(1.0, 1.0, 1.0 / length));
+        let mut velocity_coords = Vector3::zeros();
+        let mut force_coords = Vector3::zeros();
+        for (i, w) in hfvc.w_av.iter().enumerate() {
+            velocity_coords[hfvc.n_af + i] = *w;
+        }
+        for (i, eta) in eta_af.iter().enumerate() {
+            force_coords[i] = *eta;
+        }
+        let hand_twist = s_f * hfvc.r_a_inv * velocity_coords; // S_v⁻¹ = S_f
+        let hand_wrench = s_v * hfvc.r_a_inv * force_coords;
+        Self {
+            twist_basis: hfvc.r_a * s_v,
+            wrench_basis: hfvc.r_a * s_f,
+            hfvc,
+            eta_af,
+            phi_g: r.phi_g,
+            phi_c,
+            psi,
+            competitors,
+            hand_twist,
+            hand_wrench,
+        }
+    }
+
     /// The first quantity of this solution with a NaN or infinite number, by name; `None`
     /// when every number is finite (Φ_c may be `+∞`: no competitors).
     pub fn first_non_finite(&self) -> Option<&'static str> {
@@ -435,110 +592,60 @@ impl Solution {
     }
 }
 
-/// Runs `stamp` on the chosen records and picks the winner.
-fn run(
-    scene: &Scene,
-    settings: &PlannerSettings,
-    only: Option<&Mode>,
-    given_hfvc: Option<&Hfvc>,
-) -> Result<Plan, PlanError> {
-    let jacobians = ContactJacobians::new(scene);
-    let modes = analyze_modes_with(&jacobians, scene, &settings.analysis);
-    let (g_s, b) = match (&scene.goal, given_hfvc) {
-        (Some(goal), _) => scaled_goal(goal, scene.characteristic_length),
-        // A given control needs no goal.
-        (None, Some(_)) => (DMatrix::zeros(0, 6), DVector::zeros(0)),
-        (None, None) => {
-            return Ok(Plan {
-                modes,
-                outcomes: Vec::new(),
-                selected: None,
-                status: PlanStatus::NoGoal,
-            });
+impl Plan {
+    /// A scene without a goal: nothing to plan.
+    fn no_goal(modes: ModeSet) -> Self {
+        Self {
+            modes,
+            outcomes: Vec::new(),
+            selected: None,
+            status: PlanStatus::NoGoal,
         }
-    };
-    let (all_env, all_hand) = jacobians
-        .all_edge_cones(&settings.analysis.tolerances)
-        .map_err(|source| PlanError::Cone {
-            source,
-            note: scene.extreme_input_note(),
-        })?;
-    let records = records(&modes, &jacobians, scene, settings)?;
-    let all_fixed = all_env
-        .intersection(&all_hand, &settings.analysis.tolerances)
-        .ok();
-    let context = Context {
-        records,
-        all_env,
-        all_hand,
-        all_fixed,
-        g_s,
-        b,
-        scene,
-        settings,
-    };
-    let mut outcomes = Vec::new();
-    match only {
-        None => {
-            for r in &context.records {
-                outcomes.push(CandidateOutcome {
-                    mode_index: Some(r.index),
-                    mode: r.mode.clone(),
-                    phi_g: Some(r.phi_g),
-                    result: context.stamp(r)?,
-                });
+    }
+
+    /// Algorithm 1 line 8: the solved outcome with the largest Ψ wins; a later one must beat
+    /// the best by more than [`Tolerances::psi_tie`] (ties go to the first in enumeration
+    /// order).
+    fn select(modes: ModeSet, outcomes: Vec<CandidateOutcome>, tolerances: &Tolerances) -> Self {
+        let mut selected: Option<(usize, f64)> = None;
+        for (i, o) in outcomes.iter().enumerate() {
+            if let Ok(s) = &o.result
+                && selected.is_none_or(|(_, best)| s.psi > best + tolerances.psi_tie)
+            {
+                selected = Some((i, s.psi));
             }
         }
-        Some(mode) => {
-            let index = modes.modes.iter().position(|m| &m.mode == mode);
-            let record = context.records.iter().find(|r| Some(r.index) == index);
-            outcomes.push(match (index, record) {
-                (Some(i), Some(r)) => CandidateOutcome {
-                    mode_index: Some(i),
-                    mode: mode.clone(),
-                    phi_g: Some(r.phi_g),
-                    result: match given_hfvc {
-                        Some(h) => context.assess(r, h.clone())?,
-                        None => context.stamp(r)?,
-                    },
-                },
-                (i, _) => CandidateOutcome {
-                    mode_index: i,
-                    mode: mode.clone(),
-                    phi_g: i.and_then(|i| modes.modes[i].phi_g()),
-                    result: Err(Rejection::NotACandidate),
-                },
-            });
+        Self {
+            modes,
+            status: if selected.is_some() {
+                PlanStatus::Ok
+            } else {
+                PlanStatus::NoFeasibleMode
+            },
+            selected: selected.map(|(i, _)| i),
+            outcomes,
         }
     }
-    // The largest Ψ wins; a later mode must beat the best by more than PSI_TIE.
-    let mut selected: Option<(usize, f64)> = None;
-    for (i, o) in outcomes.iter().enumerate() {
-        if let Ok(s) = &o.result
-            && selected.is_none_or(|(_, best)| s.psi > best + PSI_TIE)
-        {
-            selected = Some((i, s.psi));
-        }
-    }
-    Ok(Plan {
-        modes,
-        status: if selected.is_some() {
-            PlanStatus::Ok
-        } else {
-            PlanStatus::NoFeasibleMode
-        },
-        selected: selected.map(|(i, _)| i),
-        outcomes,
-    })
 }
 
 /// Algorithm 1: every record is a candidate goal mode; the one with the largest Ψ wins (ties,
-/// within [`PSI_TIE`], go to the first in enumeration order).
+/// within [`Tolerances::psi_tie`], go to the first in enumeration order).
 ///
 /// # Errors
 /// [`PlanError`] when the numerics fail; infeasibility is an outcome ([`PlanStatus`]).
 pub fn plan(scene: &Scene, settings: &PlannerSettings) -> Result<Plan, PlanError> {
-    run(scene, settings, None, None)
+    let jacobians = ContactJacobians::new(scene);
+    let modes = analyze_modes_with(&jacobians, scene, &settings.analysis);
+    let Some(goal) = &scene.goal else {
+        return Ok(Plan::no_goal(modes));
+    };
+    let goal = scaled_goal(goal, scene.characteristic_length);
+    let outcomes = {
+        let context = Context::new(scene, settings, &jacobians, &modes, goal)?;
+        // Lines 4–7: S ← {S, WrenchStamping(m)} for every m in 𝕄.
+        context.every_record(|r| context.stamp(r))?
+    };
+    Ok(Plan::select(modes, outcomes, &settings.analysis.tolerances))
 }
 
 /// Procedure WrenchStamping for one given goal mode (its competitors are still all records).
@@ -551,7 +658,21 @@ pub fn stamp_mode(
     settings: &PlannerSettings,
 ) -> Result<Plan, PlanError> {
     check_mode_length(scene, mode)?;
-    run(scene, settings, Some(mode), None)
+    let jacobians = ContactJacobians::new(scene);
+    let modes = analyze_modes_with(&jacobians, scene, &settings.analysis);
+    let Some(goal) = &scene.goal else {
+        return Ok(Plan::no_goal(modes));
+    };
+    let goal = scaled_goal(goal, scene.characteristic_length);
+    let outcome = {
+        let context = Context::new(scene, settings, &jacobians, &modes, goal)?;
+        context.one_mode(mode, |r| context.stamp(r))?
+    };
+    Ok(Plan::select(
+        modes,
+        vec![outcome],
+        &settings.analysis.tolerances,
+    ))
 }
 
 fn check_mode_length(scene: &Scene, mode: &Mode) -> Result<(), PlanError> {
@@ -568,7 +689,8 @@ fn check_mode_length(scene: &Scene, mode: &Mode) -> Result<(), PlanError> {
 
 /// WrenchStamping for one mode under a **given** HFVC (for instance the one planned for a
 /// nominal scene, applied to a perturbed one: the sensitivity study the paper describes for
-/// Fig. 9). The goal is not used to build the control, only the scene's contacts.
+/// Fig. 9): line 1 is skipped, the goal is not used to build the control, only the scene's
+/// contacts.
 ///
 /// # Errors
 /// [`PlanError`] when the numerics fail or the mode has the wrong length.
@@ -579,5 +701,20 @@ pub fn stamp_mode_with_hfvc(
     settings: &PlannerSettings,
 ) -> Result<Plan, PlanError> {
     check_mode_length(scene, mode)?;
-    run(scene, settings, Some(mode), Some(hfvc))
+    let jacobians = ContactJacobians::new(scene);
+    let modes = analyze_modes_with(&jacobians, scene, &settings.analysis);
+    // A given control needs no goal.
+    let goal = match &scene.goal {
+        Some(goal) => scaled_goal(goal, scene.characteristic_length),
+        None => (DMatrix::zeros(0, 6), DVector::zeros(0)),
+    };
+    let outcome = {
+        let context = Context::new(scene, settings, &jacobians, &modes, goal)?;
+        context.one_mode(mode, |r| context.assess(r, hfvc.clone()))?
+    };
+    Ok(Plan::select(
+        modes,
+        vec![outcome],
+        &settings.analysis.tolerances,
+    ))
 }

@@ -14,6 +14,7 @@ use nalgebra::{DMatrix, DVector, Vector3};
 use thiserror::Error;
 
 use crate::linalg::{RankTolerance, Svd};
+use crate::tolerances::Tolerances;
 
 /// The solver did not give a usable answer.
 #[derive(Debug, Clone, PartialEq, Error)]
@@ -36,12 +37,12 @@ pub enum LpOutcome {
     Infeasible,
 }
 
-fn settings() -> Result<DefaultSettings<f64>, LpError> {
+fn settings(tolerances: &Tolerances) -> Result<DefaultSettings<f64>, LpError> {
     DefaultSettingsBuilder::default()
         .verbose(false)
-        .tol_gap_abs(1e-10)
-        .tol_gap_rel(1e-10)
-        .tol_feas(1e-10)
+        .tol_gap_abs(tolerances.lp_convergence)
+        .tol_gap_rel(tolerances.lp_convergence)
+        .tol_feas(tolerances.lp_convergence)
         .build()
         .map_err(|e| LpError::Setup(e.to_string()))
 }
@@ -53,6 +54,7 @@ fn solve_lp(
     b_eq: &[f64],
     a_le: &[Vec<f64>],
     b_le: &[f64],
+    tolerances: &Tolerances,
 ) -> Result<(LpOutcome, Vec<f64>), LpError> {
     let n = q.len();
     let rows: Vec<Vec<f64>> = a_eq.iter().chain(a_le).cloned().collect();
@@ -70,7 +72,7 @@ fn solve_lp(
     if !a_le.is_empty() {
         cones.push(SupportedConeT::NonnegativeConeT(a_le.len()));
     }
-    let mut solver = DefaultSolver::new(&P, q, &A, &b, &cones, settings()?)
+    let mut solver = DefaultSolver::new(&P, q, &A, &b, &cones, settings(tolerances)?)
         .map_err(|e| LpError::Setup(e.to_string()))?;
     solver.solve();
     let solution = &solver.solution;
@@ -118,12 +120,14 @@ pub struct SlackProblem<'a> {
 pub fn max_common_slack(
     problem: &SlackProblem<'_>,
     variables: usize,
+    tolerances: &Tolerances,
 ) -> Result<LpOutcome, LpError> {
     // x' = (x, t); minimize −t.
     let n = variables + 1;
     let mut q = vec![0.0; n];
     q[variables] = -1.0;
-    let Some((reduced, reduced_rhs)) = independent_equalities(problem, variables)? else {
+    let Some((reduced, reduced_rhs)) = independent_equalities(problem, variables, tolerances)?
+    else {
         return Ok(LpOutcome::Infeasible);
     };
     let a_eq: Vec<Vec<f64>> = reduced
@@ -149,7 +153,7 @@ pub fn max_common_slack(
     t_row[variables] = 1.0;
     a_le.push(t_row);
     b_le.push(1.0);
-    match solve_lp(&q, &a_eq, &reduced_rhs, &a_le, &b_le)? {
+    match solve_lp(&q, &a_eq, &reduced_rhs, &a_le, &b_le, tolerances)? {
         (LpOutcome::Optimal(value), _) => Ok(LpOutcome::Optimal(-value)),
         (LpOutcome::Infeasible, _) => Ok(LpOutcome::Infeasible),
     }
@@ -162,6 +166,7 @@ pub fn max_common_slack(
 fn independent_equalities(
     problem: &SlackProblem<'_>,
     variables: usize,
+    tolerances: &Tolerances,
 ) -> Result<Option<(Vec<Vec<f64>>, Vec<f64>)>, LpError> {
     if problem.equality.is_empty() {
         return Ok(Some((Vec::new(), Vec::new())));
@@ -174,7 +179,7 @@ fn independent_equalities(
     let svd = Svd::new(&e).map_err(decomposition_failed)?;
     let tolerance = RankTolerance::Matlab;
     let x0 = svd.solve(&rhs, tolerance).map_err(decomposition_failed)?;
-    if (&e * &x0 - &rhs).amax() > 1e-9 * (1.0 + rhs.amax()) {
+    if (&e * &x0 - &rhs).amax() > tolerances.lp_equality_residual * (1.0 + rhs.amax()) {
         return Ok(None);
     }
     let basis = svd.row_space(tolerance).map_err(decomposition_failed)?;
@@ -195,6 +200,7 @@ fn independent_equalities(
 pub fn max_strict_slack(
     equality: &[Vector3<f64>],
     strict: &[Vector3<f64>],
+    tolerances: &Tolerances,
 ) -> Result<f64, LpError> {
     let rows = |v: &[Vector3<f64>]| -> Vec<Vec<f64>> {
         v.iter().map(|r| r.iter().copied().collect()).collect()
@@ -207,20 +213,16 @@ pub fn max_strict_slack(
         offset: &vec![0.0; a.len()],
         bound: 1.0,
     };
-    match max_common_slack(&problem, 3)? {
+    match max_common_slack(&problem, 3, tolerances)? {
         LpOutcome::Optimal(t) => Ok(t),
         // ξ = 0, t = 0 is always feasible; an infeasibility claim is a solver failure.
         LpOutcome::Infeasible => Err(LpError::Status(SolverStatus::PrimalInfeasible)),
     }
 }
 
-/// Residual below which [`pointed_cones_intersect`] calls two cones intersecting (the L1
-/// distance between a unit-weight combination of `a` and a combination of `b`).
-pub const CONES_INTERSECT_RESIDUAL: f64 = 1e-9;
-
 /// Whether two **pointed** cones (given by generators) share a non-zero vector: the smallest
 /// L1 residual of `Σλ_i a_i − Σμ_j b_j` over `λ, μ ≥ 0, Σλ_i = 1` (unit generators) is below
-/// [`CONES_INTERSECT_RESIDUAL`] (for a pointed cone Σλ_i a_i ≠ 0 when λ ≠ 0).
+/// [`Tolerances::cones_intersect_residual`] (for a pointed cone Σλ_i a_i ≠ 0 when λ ≠ 0).
 ///
 /// Posed as residual minimization rather than the plain feasibility LP
 /// `∃ λ, μ ≥ 0: Σλ_i a_i = Σμ_j b_j, Σλ_i = 1`: the problem is always feasible and bounded, so
@@ -229,7 +231,11 @@ pub const CONES_INTERSECT_RESIDUAL: f64 = 1e-9;
 ///
 /// # Errors
 /// [`LpError`] if the solver fails.
-pub fn pointed_cones_intersect(a: &[Vector3<f64>], b: &[Vector3<f64>]) -> Result<bool, LpError> {
+pub fn pointed_cones_intersect(
+    a: &[Vector3<f64>],
+    b: &[Vector3<f64>],
+    tolerances: &Tolerances,
+) -> Result<bool, LpError> {
     let (na, nb) = (a.len(), b.len());
     if na == 0 || nb == 0 {
         return Ok(false);
@@ -272,8 +278,8 @@ pub fn pointed_cones_intersect(a: &[Vector3<f64>], b: &[Vector3<f64>]) -> Result
         .map(|i| (0..n).map(|j| if i == j { -1.0 } else { 0.0 }).collect())
         .collect();
     let b_le = vec![0.0; n];
-    match solve_lp(&q, &a_eq, &b_eq, &a_le, &b_le)?.0 {
-        LpOutcome::Optimal(residual) => Ok(residual <= CONES_INTERSECT_RESIDUAL),
+    match solve_lp(&q, &a_eq, &b_eq, &a_le, &b_le, tolerances)?.0 {
+        LpOutcome::Optimal(residual) => Ok(residual <= tolerances.cones_intersect_residual),
         // λ = e₁, μ = 0 with the residual in the slacks is always feasible.
         LpOutcome::Infeasible => Err(LpError::Status(SolverStatus::PrimalInfeasible)),
     }
@@ -295,7 +301,7 @@ mod tests {
             offset: &[0.0, 0.0],
             bound: 10.0,
         };
-        match max_common_slack(&problem, 2).expect("solves") {
+        match max_common_slack(&problem, 2, &Tolerances::DEFAULT).expect("solves") {
             LpOutcome::Optimal(t) => assert!((t - 0.5).abs() < 1e-7, "t = {t}"),
             LpOutcome::Infeasible => panic!("feasible"),
         }
@@ -305,7 +311,7 @@ mod tests {
             ..problem
         };
         assert_eq!(
-            max_common_slack(&inconsistent, 2).expect("decided"),
+            max_common_slack(&inconsistent, 2, &Tolerances::DEFAULT).expect("decided"),
             LpOutcome::Infeasible
         );
     }

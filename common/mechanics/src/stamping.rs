@@ -10,12 +10,7 @@ use thiserror::Error;
 
 use crate::cone::Cone3;
 use crate::hfvc::Hfvc;
-
-/// Angle tolerance of the 2-D cone difference (rad, §8.3).
-const ANGLE_TOLERANCE: f64 = 1e-5;
-
-/// A 2-D cone whose generators' mean is shorter than this is not pointed (§8.3).
-const POINTED_MEAN: f64 = 1e-4;
+use crate::tolerances::Tolerances;
 
 /// No force command separates the goal from the competitors.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Error)]
@@ -59,13 +54,14 @@ pub fn force_command(
     goal: &Cone3,
     competitors: &[&Cone3],
     force_magnitude: f64,
+    tolerances: &Tolerances,
 ) -> Result<ForceCommand, Indistinguishable> {
     let goal_projection = project(hfvc, goal);
     let competitor_projections: Vec<Vec<Vec<f64>>> =
         competitors.iter().map(|c| project(hfvc, c)).collect();
     let (action, phi_c) = match hfvc.n_af {
         1 => one_dimensional(&goal_projection, &competitor_projections)?,
-        2 => two_dimensional(&goal_projection, &competitor_projections)?,
+        2 => two_dimensional(&goal_projection, &competitor_projections, tolerances)?,
         _ => return Err(Indistinguishable),
     };
     let eta_af = action.iter().map(|a| -force_magnitude * a).collect();
@@ -104,6 +100,7 @@ fn unit2(p: &[f64]) -> Option<Vector2<f64>> {
 fn two_dimensional(
     goal: &[Vec<f64>],
     competitors: &[Vec<Vec<f64>>],
+    tolerances: &Tolerances,
 ) -> Result<(Vec<f64>, f64), Indistinguishable> {
     let goal_units: Vec<Vector2<f64>> = goal
         .iter()
@@ -124,12 +121,12 @@ fn two_dimensional(
         if units.is_empty() {
             continue;
         }
-        remaining = cone_difference_2d(&remaining, &units)?;
+        remaining = cone_difference_2d(&remaining, &units, tolerances)?;
         if remaining.is_empty() {
             return Err(Indistinguishable);
         }
     }
-    let [first, second] = extreme_rays_2d(&remaining).ok_or(Indistinguishable)?;
+    let [first, second] = extreme_rays_2d(&remaining, tolerances).ok_or(Indistinguishable)?;
     let mut phi_c = first.dot(&second).clamp(-1.0, 1.0).acos();
     let action = if competitors.len() > 1 {
         phi_c /= 2.0;
@@ -162,10 +159,10 @@ fn two_dimensional(
 /// cone that is not pointed. (The authors use "columns 1 and 2" of whatever order the
 /// difference produced; sorting makes the result independent of generator order and is
 /// identical whenever two generators remain, §12 item 8.)
-fn extreme_rays_2d(rays: &[Vector2<f64>]) -> Option<[Vector2<f64>; 2]> {
+fn extreme_rays_2d(rays: &[Vector2<f64>], tolerances: &Tolerances) -> Option<[Vector2<f64>; 2]> {
     let mean = rays.iter().sum::<Vector2<f64>>() / rays.len() as f64;
     let norm = mean.norm();
-    if norm <= POINTED_MEAN {
+    if norm <= tolerances.pointed_mean {
         return None;
     }
     let x = mean / norm;
@@ -173,7 +170,7 @@ fn extreme_rays_2d(rays: &[Vector2<f64>]) -> Option<[Vector2<f64>; 2]> {
     let angle = |u: &Vector2<f64>| u.dot(&y).atan2(u.dot(&x));
     let low = rays.iter().min_by(|a, b| angle(a).total_cmp(&angle(b)))?;
     let high = rays.iter().max_by(|a, b| angle(a).total_cmp(&angle(b)))?;
-    if (low - high).norm() < ANGLE_TOLERANCE {
+    if (low - high).norm() < tolerances.stamping_angle {
         None
     } else {
         Some([*low, *high])
@@ -182,13 +179,16 @@ fn extreme_rays_2d(rays: &[Vector2<f64>]) -> Option<[Vector2<f64>; 2]> {
 
 /// The authors' in-plane frame of §8.3 step 1: `x̂` = mean of the unit generators, `ŷ` from
 /// `(x̂ × X) × x̂` with X = (1, 0, 0), or (0, 1, 0) if `x̂ ∥ X`. Neither is normalized.
-fn reference_frame(r1: &[Vector2<f64>]) -> Option<(Vector2<f64>, Vector2<f64>)> {
+fn reference_frame(
+    r1: &[Vector2<f64>],
+    tolerances: &Tolerances,
+) -> Option<(Vector2<f64>, Vector2<f64>)> {
     let x = r1.iter().sum::<Vector2<f64>>() / r1.len() as f64;
-    if x.norm() <= POINTED_MEAN {
+    if x.norm() <= tolerances.pointed_mean {
         return None;
     }
     let x3 = Vector3::new(x.x, x.y, 0.0);
-    let axis = if x3.cross(&Vector3::x()).norm() < ANGLE_TOLERANCE {
+    let axis = if x3.cross(&Vector3::x()).norm() < tolerances.stamping_angle {
         Vector3::y()
     } else {
         Vector3::x()
@@ -205,11 +205,12 @@ fn reference_frame(r1: &[Vector2<f64>]) -> Option<(Vector2<f64>, Vector2<f64>)> 
 pub fn cone_difference_2d(
     r1: &[Vector2<f64>],
     r2: &[Vector2<f64>],
+    tolerances: &Tolerances,
 ) -> Result<Vec<Vector2<f64>>, Indistinguishable> {
-    let tau = ANGLE_TOLERANCE;
-    let (x, y) = reference_frame(r1).ok_or(Indistinguishable)?;
+    let tau = tolerances.stamping_angle;
+    let (x, y) = reference_frame(r1, tolerances).ok_or(Indistinguishable)?;
     let mean2 = r2.iter().sum::<Vector2<f64>>() / r2.len() as f64;
-    if mean2.norm() <= POINTED_MEAN {
+    if mean2.norm() <= tolerances.pointed_mean {
         return Err(Indistinguishable);
     }
     let angle = |u: &Vector2<f64>| u.dot(&y).atan2(u.dot(&x));
@@ -301,37 +302,77 @@ mod tests {
 
     #[test]
     fn disjoint_cones_leave_the_first_whole() {
-        let d = cone_difference_2d(&[ray(0.0), ray(0.5)], &[ray(1.0), ray(1.5)]).expect("pointed");
+        let d = cone_difference_2d(
+            &[ray(0.0), ray(0.5)],
+            &[ray(1.0), ray(1.5)],
+            &Tolerances::DEFAULT,
+        )
+        .expect("pointed");
         assert!(close(&angles(&d), &[0.0, 0.5]));
     }
 
     #[test]
     fn an_overlapping_cone_cuts_off_its_side() {
-        let d = cone_difference_2d(&[ray(0.0), ray(1.0)], &[ray(0.6), ray(1.5)]).expect("pointed");
+        let d = cone_difference_2d(
+            &[ray(0.0), ray(1.0)],
+            &[ray(0.6), ray(1.5)],
+            &Tolerances::DEFAULT,
+        )
+        .expect("pointed");
         assert!(close(&angles(&d), &[0.0, 0.6]));
-        let d = cone_difference_2d(&[ray(0.0), ray(1.0)], &[ray(-0.5), ray(0.3)]).expect("pointed");
+        let d = cone_difference_2d(
+            &[ray(0.0), ray(1.0)],
+            &[ray(-0.5), ray(0.3)],
+            &Tolerances::DEFAULT,
+        )
+        .expect("pointed");
         assert!(close(&angles(&d), &[0.3, 1.0]));
     }
 
     #[test]
     fn a_covering_cone_leaves_nothing() {
-        let d = cone_difference_2d(&[ray(0.2), ray(0.4)], &[ray(0.0), ray(1.0)]).expect("pointed");
+        let d = cone_difference_2d(
+            &[ray(0.2), ray(0.4)],
+            &[ray(0.0), ray(1.0)],
+            &Tolerances::DEFAULT,
+        )
+        .expect("pointed");
         assert!(d.is_empty());
     }
 
     #[test]
     fn a_cone_strictly_inside_leaves_the_larger_piece() {
-        let d = cone_difference_2d(&[ray(0.0), ray(1.0)], &[ray(0.6), ray(0.8)]).expect("pointed");
+        let d = cone_difference_2d(
+            &[ray(0.0), ray(1.0)],
+            &[ray(0.6), ray(0.8)],
+            &Tolerances::DEFAULT,
+        )
+        .expect("pointed");
         assert!(close(&angles(&d), &[0.0, 0.6]));
-        let d = cone_difference_2d(&[ray(0.0), ray(1.0)], &[ray(0.1), ray(0.3)]).expect("pointed");
+        let d = cone_difference_2d(
+            &[ray(0.0), ray(1.0)],
+            &[ray(0.1), ray(0.3)],
+            &Tolerances::DEFAULT,
+        )
+        .expect("pointed");
         assert!(close(&angles(&d), &[0.3, 1.0]));
     }
 
     #[test]
     fn touching_cones_do_not_cut() {
-        let d = cone_difference_2d(&[ray(0.0), ray(1.0)], &[ray(1.0), ray(1.4)]).expect("pointed");
+        let d = cone_difference_2d(
+            &[ray(0.0), ray(1.0)],
+            &[ray(1.0), ray(1.4)],
+            &Tolerances::DEFAULT,
+        )
+        .expect("pointed");
         assert!(close(&angles(&d), &[0.0, 1.0]));
-        let d = cone_difference_2d(&[ray(0.0), ray(1.0)], &[ray(-0.4), ray(0.0)]).expect("pointed");
+        let d = cone_difference_2d(
+            &[ray(0.0), ray(1.0)],
+            &[ray(-0.4), ray(0.0)],
+            &Tolerances::DEFAULT,
+        )
+        .expect("pointed");
         assert!(close(&angles(&d), &[0.0, 1.0]));
     }
 }

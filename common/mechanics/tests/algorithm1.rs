@@ -373,7 +373,7 @@ fn scaled_goal(rows: &[[f64; 6]], b: &[f64], length: f64) -> (DMatrix<f64>, DVec
 fn p1_hfvc() -> Hfvc {
     let (n, _) = mode_rows(&cube_palm(), "sfff");
     let (g, b) = scaled_goal(&[[0.0, 0.0, 1.0, 0.0, 0.0, 0.0]], &[0.1], 0.15);
-    solve_hfvc(&n, &g, &b, true).expect("an HFVC")
+    solve_hfvc(&n, &g, &b, true, &Tolerances::DEFAULT).expect("an HFVC")
 }
 
 #[test]
@@ -409,10 +409,11 @@ fn a_goal_that_contradicts_the_mode_is_rejected_only_with_the_check() {
         0.15,
     );
     assert_eq!(
-        solve_hfvc(&n, &g, &b, true),
+        solve_hfvc(&n, &g, &b, true, &Tolerances::DEFAULT),
         Err(sg_mechanics::hfvc::HfvcRejection::GoalInconsistent)
     );
-    let compromise = solve_hfvc(&n, &g, &b, false).expect("least-squares HFVC");
+    let compromise =
+        solve_hfvc(&n, &g, &b, false, &Tolerances::DEFAULT).expect("least-squares HFVC");
     assert_eq!(compromise.n_av, 1);
 }
 

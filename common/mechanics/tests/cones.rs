@@ -130,7 +130,7 @@ proptest! {
             prop_assert!(in_cone_caratheodory(g, &b), "{:?} not in B = {:?}", g, b);
         }
         // F-feasibility agrees with the LP.
-        let lp = pointed_cones_intersect(&a, &b).expect("LP solves");
+        let lp = pointed_cones_intersect(&a, &b, &Tolerances::DEFAULT).expect("LP solves");
         prop_assert_eq!(!ab.is_zero(), lp, "closed form vs LP, A = {:?}, B = {:?}", a, b);
         // The intersection is symmetric.
         let ba = cb.intersection(&ca, &tol()).expect("pointed inputs");

@@ -80,7 +80,8 @@ fn realizable_by_lp(rows: &[(Vector3<f64>, Vector3<f64>)], pattern: &[ContactMod
         let m = DMatrix::from_fn(equality.len(), 3, |i, j| equality[i][j]);
         return m.rank(1e-9) < 3;
     }
-    max_strict_slack(&equality, &strict).expect("the LP solves") > 1e-7
+    max_strict_slack(&equality, &strict, &sg_mechanics::Tolerances::DEFAULT).expect("the LP solves")
+        > 1e-7
 }
 
 fn all_patterns(n: usize) -> Vec<Vec<ContactMode>> {

@@ -40,8 +40,8 @@ const TOL: f64 = 1e-7;
 /// the crashing LP.
 const BOX: f64 = 1e3;
 
-/// Selection tie (`planner::PSI_TIE`).
-const PSI_TIE: f64 = 1e-9;
+/// Selection tie (`Tolerances::psi_tie`).
+const PSI_TIE: f64 = Tolerances::DEFAULT.psi_tie;
 
 /// The velocity goal of a scene, in physical units.
 #[derive(Debug, Clone, Copy)]
@@ -294,7 +294,7 @@ fn full_v_lp(
         // §13.2's box, part of the definition of V-feasibility.
         bound: BOX,
     };
-    max_common_slack(&problem, 6)
+    max_common_slack(&problem, 6, &Tolerances::DEFAULT)
         .map(Some)
         .map_err(|e| e.to_string())
 }
@@ -365,7 +365,7 @@ fn crash_slack(jac: &ContactJacobians, hfvc: &Hfvc) -> Result<f64, String> {
         offset: &offset,
         bound: BOX,
     };
-    match max_common_slack(&problem, n) {
+    match max_common_slack(&problem, n, &Tolerances::DEFAULT) {
         Ok(LpOutcome::Optimal(t)) => Ok(t),
         // Not even with negative weights (the velocity cone spans too little): no crash.
         Ok(LpOutcome::Infeasible) => Ok(f64::NEG_INFINITY),
@@ -772,7 +772,7 @@ fn check_rejection(
             );
         }
         Rejection::GoalVInfeasible if s.paper => {
-            let hfvc = solve_hfvc(&N, &case.G_s, &case.b, true);
+            let hfvc = solve_hfvc(&N, &case.G_s, &case.b, true, &Tolerances::DEFAULT);
             prop_assert!(hfvc.is_ok(), "no HFVC on re-derivation: {}", ctx());
             let hfvc = hfvc.expect("checked");
             let verdict = full_v_lp(&N, &N_u, &hfvc);
@@ -784,7 +784,13 @@ fn check_rejection(
             );
         }
         Rejection::Crashing => {
-            let hfvc = solve_hfvc(&N, &case.G_s, &case.b, s.settings.check_goal_consistency);
+            let hfvc = solve_hfvc(
+                &N,
+                &case.G_s,
+                &case.b,
+                s.settings.check_goal_consistency,
+                &Tolerances::DEFAULT,
+            );
             prop_assert!(hfvc.is_ok(), "no HFVC on re-derivation: {}", ctx());
             let slack = crash_slack(&case.jac, &hfvc.expect("checked"));
             prop_assert!(

@@ -11,9 +11,9 @@
 use std::hint::black_box;
 
 use criterion::{Criterion, criterion_group, criterion_main};
-use sg_arm_driver::guard::{GateLimits, GateState, MeasuredPose, ServoGate};
-use sg_arm_driver::rtde::{RobotState, ServoRegisters};
 use sg_arm_driver::service::{arm_state, driver_status};
+use sg_arm_driver::servo_gate::{GateLimits, GateState, MeasuredPose, ServoGate};
+use sg_arm_driver::ur::rtde::{RobotState, ServoRegisters};
 use sg_msgs::{ArmCommand, CommandKind};
 
 const RECIPE: u8 = 1;

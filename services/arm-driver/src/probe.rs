@@ -9,11 +9,11 @@ use std::time::{Duration, Instant};
 use sg_config::RobotSetup;
 use sg_msgs::FtSample;
 
-use crate::client::NetFtCounters;
-use crate::guard::{GateLimits, MeasuredPose};
-use crate::rtde::{ControllerVersion, RobotState, RtdeClient};
-use crate::safety::SafetyMode;
+use crate::netft::NetFtCounters;
 use crate::service::{self, ServiceError};
+use crate::servo_gate::{GateLimits, MeasuredPose};
+use crate::ur::rtde::{ControllerVersion, RobotState, RtdeClient};
+use crate::ur::safety::SafetyMode;
 
 /// How long the probe listens to the sensor.
 pub const FT_LISTEN: Duration = Duration::from_millis(200);

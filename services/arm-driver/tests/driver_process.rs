@@ -5,7 +5,7 @@
 //!
 //! Scope: emulators written from the public protocol descriptions, not a real UR5e or Net F/T.
 //! Timing bounds allow for this shared 2-core VM; the exact 20 ms boundary is unit-tested with a
-//! manual clock (`guard.rs`).
+//! manual clock (`servo_gate.rs`).
 
 mod emulator;
 
@@ -17,8 +17,8 @@ use emulator::netft::{Freeze, NetFtEmulator, Script};
 use emulator::rtde::{ReceivedCommand, RtdeEmulator, RtdeEmulatorOptions};
 use iceoryx2::node::Node;
 use iceoryx2::service::ipc;
-use sg_arm_driver::guard::MeasuredPose;
-use sg_arm_driver::ur_script::{ScriptMode, ScriptState};
+use sg_arm_driver::servo_gate::MeasuredPose;
+use sg_arm_driver::ur::{ScriptMode, ScriptState};
 use sg_ipc::testing::IsolatedPrefix;
 use sg_msgs::ports::{self, TopicPublisher, TopicSubscriber};
 use sg_msgs::{ArmCommand, ArmState, CommandKind, DriverStatus, FtSample, FtStatus};

@@ -5,7 +5,7 @@
 
 use nalgebra::{Quaternion, UnitQuaternion, Vector3};
 use proptest::prelude::*;
-use sg_arm_driver::guard::{GateLimits, MeasuredPose, OutputMode, ServoGate};
+use sg_arm_driver::servo_gate::{GateLimits, MeasuredPose, OutputMode, ServoGate};
 use sg_msgs::ArmCommand;
 
 /// The limits of the shipped `config/ur5e-mini40.toml` (5 mm / 0.05 rad, its workspace box,

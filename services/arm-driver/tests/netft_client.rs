@@ -9,7 +9,7 @@ use std::time::{Duration, Instant};
 
 use emulator::netft::{Freeze, NetFtEmulator, Script};
 use nalgebra::{UnitQuaternion, Vector3};
-use sg_arm_driver::rdt::{RdtCommand, RdtRecord, RdtRequest};
+use sg_arm_driver::netft::rdt::{RdtCommand, RdtRecord, RdtRequest};
 use sg_arm_driver::{FramePose, NetFtClient, NetFtConfig, NetFtError};
 use sg_msgs::{FtSample, FtStatus};
 

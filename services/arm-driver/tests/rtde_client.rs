@@ -10,14 +10,13 @@ use std::net::{TcpListener, TcpStream};
 use std::time::{Duration, Instant};
 
 use emulator::rtde::{CYCLE_S, RtdeEmulator, RtdeEmulatorOptions};
-use sg_arm_driver::rtde::protocol::ProtocolError;
-use sg_arm_driver::rtde::{
+use sg_arm_driver::ur::rtde::protocol::ProtocolError;
+use sg_arm_driver::ur::rtde::{
     ControllerVersion, RobotState, RtdeClient, RtdeClientConfig, RtdeError, ServoRegisters,
     input_variable_names, output_variable_names,
 };
-use sg_arm_driver::ur_script::{
-    ScriptMode, ScriptParams, ScriptState, servo_script, upload_script,
-};
+use sg_arm_driver::ur::script::{ScriptParams, servo_script, upload_script};
+use sg_arm_driver::ur::{ScriptMode, ScriptState};
 
 fn config(port: u16) -> RtdeClientConfig {
     RtdeClientConfig {

@@ -3,10 +3,10 @@
 
 use sg_msgs::{ArmState, DriverStatus};
 
-use crate::guard::{GateState, MeasuredPose};
-use crate::rtde::RobotState;
-use crate::safety::{self, ROBOT_MODE_RUNNING, RUNTIME_STATE_PLAYING, SafetyMode};
-use crate::ur_script::ScriptState;
+use crate::servo_gate::{GateState, MeasuredPose};
+use crate::ur::ScriptState;
+use crate::ur::rtde::RobotState;
+use crate::ur::safety::{self, ROBOT_MODE_RUNNING, RUNTIME_STATE_PLAYING, SafetyMode};
 
 /// Whether our program runs: the controller says a program is playing (a program stopped from
 /// outside leaves its registers at their last values, so the script state alone cannot tell).
@@ -67,7 +67,7 @@ pub fn arm_state(robot: &RobotState, status: DriverStatus, seq: u64, stamp_ns: u
 #[allow(clippy::expect_used)]
 mod tests {
     use super::*;
-    use crate::guard::{Refusal, StopCause};
+    use crate::servo_gate::{Refusal, StopCause};
 
     fn robot() -> RobotState {
         RobotState {

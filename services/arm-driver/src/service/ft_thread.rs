@@ -13,7 +13,7 @@ use sg_ipc::IpcContext;
 use sg_msgs::{FtSample, FtStatus, ports};
 
 use super::ServiceError;
-use crate::client::{NetFtClient, NetFtCounters};
+use crate::netft::{NetFtClient, NetFtCounters};
 
 /// Name of the FT thread's iceoryx2 node.
 pub const NODE_NAME: &str = "sg-arm-driver-ft";

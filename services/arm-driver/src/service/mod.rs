@@ -35,12 +35,13 @@ use sg_msgs::{ArmCommand, ArmState, DriverStatus};
 pub use arm_state::{arm_state, driver_status, program_playing, robot_ready};
 pub use ft_thread::FtThread;
 
-use crate::client::{NetFtClient, NetFtCounters, NetFtError};
-use crate::guard::{GateLimits, GateOutput, GateState, MeasuredPose, OutputMode, ServoGate};
-use crate::rtde::{
+use crate::netft::{NetFtClient, NetFtCounters, NetFtError};
+use crate::servo_gate::{GateLimits, GateOutput, GateState, MeasuredPose, OutputMode, ServoGate};
+use crate::ur::rtde::{
     RobotState, RtdeClient, RtdeClientConfig, RtdeCounters, RtdeError, ServoRegisters,
 };
-use crate::ur_script::{self, ScriptMode, ScriptParams, ScriptState};
+use crate::ur::script::{ScriptParams, servo_script, upload_script};
+use crate::ur::{ScriptMode, ScriptState, safety};
 
 /// Name of the arm thread's iceoryx2 node.
 pub const NODE_NAME: &str = "sg-arm-driver";
@@ -250,7 +251,7 @@ impl DriverService {
         let client = start_sensor(ft_config, measured.orientation)?;
         let robot = rtde.receive_newest_state()?.unwrap_or(robot);
 
-        let script = ur_script::servo_script(&script_params(setup, &ur));
+        let script = servo_script(&script_params(setup, &ur));
         let robot = end_previous_program(&mut rtde, &ur, robot)?;
         upload(&ur, &script)?;
         let robot = wait_until_running(&mut rtde, &ur, robot)?;
@@ -459,7 +460,7 @@ impl DriverService {
             sg_ipc::say!(
                 "sg-arm-driver: status {status:?} (controller safety mode {:?}, robot mode {}, \
                  runtime state {})",
-                crate::safety::SafetyMode::from_code(robot.safety_mode),
+                safety::SafetyMode::from_code(robot.safety_mode),
                 robot.robot_mode,
                 robot.runtime_state
             );
@@ -476,7 +477,8 @@ impl DriverService {
             self.counters.set_points += 1;
         }
         if was_servoing
-            && *self.gate.state() == GateState::Stopped(crate::guard::StopCause::CommandTimeout)
+            && *self.gate.state()
+                == GateState::Stopped(crate::servo_gate::StopCause::CommandTimeout)
         {
             self.counters.command_timeouts += 1;
         }
@@ -486,8 +488,8 @@ impl DriverService {
     /// again (it starts in `Idle`; nothing moves until a fresh command).
     fn reupload_if_needed(&mut self, robot: &RobotState) -> Result<(), ServiceError> {
         let not_running = !program_playing(robot);
-        let operational = crate::safety::SafetyMode::from_code(robot.safety_mode).is_operational()
-            && robot.robot_mode == crate::safety::ROBOT_MODE_RUNNING;
+        let operational = safety::SafetyMode::from_code(robot.safety_mode).is_operational()
+            && robot.robot_mode == safety::ROBOT_MODE_RUNNING;
         if not_running && operational && self.last_upload.elapsed() >= REUPLOAD_INTERVAL {
             self.last_upload = Instant::now();
             self.counters.reuploads += 1;
@@ -527,7 +529,7 @@ fn script_mode(mode: OutputMode) -> ScriptMode {
 }
 
 fn upload(ur: &UrRtde, script: &str) -> Result<(), ServiceError> {
-    ur_script::upload_script(
+    upload_script(
         &ur.address,
         ur.script_port,
         script,

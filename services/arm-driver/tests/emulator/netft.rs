@@ -13,7 +13,7 @@ use std::sync::{Arc, Mutex, MutexGuard};
 use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
 
-use sg_arm_driver::rdt::{RdtCommand, RdtRecord, RdtRequest};
+use sg_arm_driver::netft::rdt::{RdtCommand, RdtRecord, RdtRequest};
 
 /// The wrench in counts, sensor frame, as a function of the record's `rdt_sequence`.
 pub type Script = Arc<dyn Fn(u32) -> [i32; 6] + Send + Sync>;

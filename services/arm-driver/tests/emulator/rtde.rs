@@ -1,5 +1,5 @@
 //! A loopback UR controller emulator written from the public RTDE description (UR's RTDE guide,
-//! protocol version 2) and the servo program's documented semantics (`sg_arm_driver::ur_script`
+//! protocol version 2) and the servo program's documented semantics (`sg_arm_driver::ur::script`
 //! module docs). Test code only.
 //!
 //! Two listeners on 127.0.0.1: the RTDE port (one client at a time; a reconnect is accepted
@@ -20,7 +20,7 @@
 //! The servo program (a text beginning with `def sg_servo():`): its parameters are read from
 //! the text's constants (`REGISTER_OFFSET`, `WATCHDOG_CYCLES`, `STOP_DECELERATION`) and its
 //! `rtde_set_watchdog("input_int_register_N", HZ, "stop")` line; then each cycle does exactly
-//! what the module docs of `ur_script` say, with the TCP pose jumping to the target when
+//! what the module docs of `ur::script` say, with the TCP pose jumping to the target when
 //! servoing and every stop instantaneous. Stop events: `"stopl"` (Idle/Stop while moving),
 //! `"watchdog"` (the program's own stale-counter trip), `"exit"` (mode Exit), `"disconnect"`
 //! (the controller's RTDE watchdog stopped the program: no input package with the watched
@@ -42,7 +42,7 @@ use std::sync::{Arc, Mutex, MutexGuard};
 use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
 
-use sg_arm_driver::ur_script::{ScriptMode, ScriptState};
+use sg_arm_driver::ur::{ScriptMode, ScriptState};
 
 /// The controller cycle (e-Series, 500 Hz).
 pub const CYCLE_S: f64 = 0.002;
@@ -712,7 +712,7 @@ fn rtde_watchdog(inner: &mut Inner, now: Instant, k: u64) {
     }
 }
 
-/// One cycle of the servo program, as `ur_script`'s module docs describe it.
+/// One cycle of the servo program, as `ur::script`'s module docs describe it.
 fn step_program(inner: &mut Inner, now: Instant, k: u64) {
     let Some(mut p) = inner.program.take() else {
         return;

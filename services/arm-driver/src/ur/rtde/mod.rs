@@ -4,13 +4,14 @@
 //!
 //! - [`protocol`]: the protocol-2 wire format (package header, request encoding, reply and
 //!   data decoding, stream framing).
-//! - [`recipe`]: the driver's output and input recipes ([`RobotState`], [`ServoRegisters`]),
-//!   their variable names for a register offset, and the offset check.
+//! - [`recipe`]: the driver's output and input recipes ([`RobotState`], [`ServoRegisters`]) and
+//!   their variable names for a register offset.
 //! - [`client`]: [`RtdeClient`], the handshake and the per-cycle receive/send.
 //!
-//! The program that reads the registers on the controller is [`crate::ur_script`]. Tested
-//! against a loopback controller emulator written from the protocol description
-//! (`tests/emulator/rtde.rs`, used by `tests/rtde_client.rs`), not against a real controller.
+//! The registers the recipes carry are laid out in [`crate::ur::registers`]; the program that
+//! reads them on the controller is [`crate::ur::script`]. Tested against a loopback controller
+//! emulator written from the protocol description (`tests/emulator/rtde.rs`, used by
+//! `tests/rtde_client.rs`), not against a real controller.
 
 pub mod client;
 pub mod protocol;
@@ -18,6 +19,4 @@ pub mod recipe;
 
 pub use client::{RtdeClient, RtdeClientConfig, RtdeCounters, RtdeError};
 pub use protocol::{ControllerVersion, ProtocolError, RTDE_PORT};
-pub use recipe::{
-    RobotState, ServoRegisters, check_register_offset, input_variable_names, output_variable_names,
-};
+pub use recipe::{RobotState, ServoRegisters, input_variable_names, output_variable_names};

@@ -2,27 +2,16 @@
 //!
 //! Output (controller → driver, every cycle): `timestamp`, `actual_TCP_pose`,
 //! `actual_TCP_speed`, `robot_mode`, `safety_mode`, `runtime_state`, and the two output
-//! integer registers the servo program ([`ur_script`](crate::ur_script)) writes.
+//! integer registers the servo program ([`script`](crate::ur::script)) writes.
 //!
 //! Input (driver → controller, every cycle): the mode and command counter integer registers
 //! and the six double registers of the target pose, read by the servo program.
 //!
-//! Registers 24–47 of each kind are the ones the controller leaves to external RTDE clients
-//! (0–23 belong to the fieldbus/PLC interfaces; URScript manual, `read_input_integer_register`),
-//! so the register offset `o` must keep `o..=o+5` within 24–47: `o` in 24..=42.
+//! Which registers those are for a register offset, and the offset's range, is the register
+//! layout ([`registers`](crate::ur::registers)).
 
 use super::protocol::{DataType, FieldReader, PackageType, ProtocolError};
-
-/// The first register left to external RTDE clients.
-pub const FIRST_EXTERNAL_REGISTER: u8 = 24;
-/// The last register left to external RTDE clients.
-pub const LAST_EXTERNAL_REGISTER: u8 = 47;
-/// The default register offset: the first external register.
-pub const DEFAULT_REGISTER_OFFSET: u8 = 24;
-/// Integer registers used from the offset on (mode/state, counter).
-pub const INT_REGISTERS: u8 = 2;
-/// Double registers used from the offset on (the target pose).
-pub const DOUBLE_REGISTERS: u8 = 6;
+use crate::ur::registers::{DOUBLE_REGISTERS, ScriptState};
 
 /// The output recipe's field types, in [`output_variable_names`] order.
 pub const OUTPUT_TYPES: [DataType; 8] = [
@@ -68,28 +57,6 @@ const fn fields_len(types: &[DataType]) -> usize {
 pub const OUTPUT_PAYLOAD_LEN: usize = 1 + fields_len(&OUTPUT_TYPES);
 /// Bytes of a whole input data package: header + recipe id + fields (60).
 pub const INPUT_PACKAGE_LEN: usize = 3 + 1 + fields_len(&INPUT_TYPES);
-
-/// Checks that registers `o..=o+1` (integers) and `o..=o+5` (doubles) all lie in the range
-/// 24–47 left to external RTDE clients.
-pub fn check_register_offset(o: u8) -> Result<(), String> {
-    let first = u16::from(o);
-    let last_double = first + u16::from(DOUBLE_REGISTERS) - 1;
-    let last_int = first + u16::from(INT_REGISTERS) - 1;
-    let limit = u16::from(LAST_EXTERNAL_REGISTER);
-    if o < FIRST_EXTERNAL_REGISTER {
-        return Err(format!(
-            "register_offset {o} is below 24: registers 0-23 belong to the fieldbus/PLC \
-             interfaces, external RTDE clients use 24-47 (choose 24 to 42)"
-        ));
-    }
-    if last_double > limit || last_int > limit {
-        return Err(format!(
-            "register_offset {o} needs input_double_register_{o}..{last_double}, past 47, the \
-             last register (choose 24 to 42)"
-        ));
-    }
-    Ok(())
-}
 
 /// The output recipe's variable names for register offset `o`.
 #[must_use]
@@ -137,7 +104,7 @@ pub struct RobotState {
     pub safety_mode: i32,
     /// `runtime_state` (1 = STOPPED, 2 = PLAYING, 4 = PAUSED, ...).
     pub runtime_state: u32,
-    /// `output_int_register_{o}`: the servo program's [`ScriptState`](crate::ur_script::ScriptState) code.
+    /// `output_int_register_{o}`: the servo program's [`ScriptState`] code.
     pub script_state: i32,
     /// `output_int_register_{o+1}`: the last command counter the program consumed.
     pub script_counter: i32,
@@ -181,15 +148,15 @@ impl RobotState {
 
     /// The servo program's state, `None` for a code it never writes.
     #[must_use]
-    pub fn script_state(&self) -> Option<crate::ur_script::ScriptState> {
-        crate::ur_script::ScriptState::from_code(self.script_state)
+    pub fn script_state(&self) -> Option<ScriptState> {
+        ScriptState::from_code(self.script_state)
     }
 }
 
 /// Our input recipe: what the driver writes each cycle.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct ServoRegisters {
-    /// `input_int_register_{o}`: the [`ScriptMode`](crate::ur_script::ScriptMode) code.
+    /// `input_int_register_{o}`: the [`ScriptMode`](crate::ur::registers::ScriptMode) code.
     pub mode: i32,
     /// `input_int_register_{o+1}`: +1 per new set-point (wrapping).
     pub counter: i32,
@@ -215,23 +182,6 @@ impl ServoRegisters {
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn register_offset_range() {
-        for o in 24..=42 {
-            assert_eq!(check_register_offset(o), Ok(()), "offset {o}");
-        }
-        for o in (0..24).chain(43..=255) {
-            assert!(check_register_offset(o).is_err(), "offset {o}");
-        }
-        let msg = check_register_offset(43).expect_err("43");
-        assert!(msg.contains("input_double_register_43..48"), "{msg}");
-        assert!(
-            check_register_offset(0)
-                .expect_err("0")
-                .contains("fieldbus")
-        );
-    }
 
     #[test]
     fn names_follow_the_offset() {
@@ -321,10 +271,7 @@ mod tests {
                 script_counter: -5,
             }
         );
-        assert_eq!(
-            state.script_state(),
-            Some(crate::ur_script::ScriptState::Servoing)
-        );
+        assert_eq!(state.script_state(), Some(ScriptState::Servoing));
     }
 
     #[test]

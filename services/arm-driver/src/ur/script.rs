@@ -1,17 +1,10 @@
 //! The URScript servo program the driver runs on the UR controller, and its uploader.
 //!
-//! The driver writes, over RTDE, every cycle ([`ServoRegisters`](crate::rtde::ServoRegisters),
-//! register offset `o`, default 24):
-//!
-//! - `input_int_register_{o}`: the [`ScriptMode`] code;
-//! - `input_int_register_{o+1}`: the command counter, +1 (wrapping) per new set-point;
-//! - `input_double_register_{o}`..`{o+5}`: the target TCP pose `p[x, y, z, rx, ry, rz]`
-//!   (m, rotation vector in rad, base frame);
-//!
-//! and reads ([`RobotState`](crate::rtde::RobotState)):
-//!
-//! - `output_int_register_{o}`: the [`ScriptState`] code;
-//! - `output_int_register_{o+1}`: the last counter the program consumed.
+//! The program talks to the driver through the RTDE registers of the register layout
+//! ([`registers`](crate::ur::registers)): the driver writes a [`ScriptMode`], a command counter
+//! and the target pose every cycle ([`ServoRegisters`](crate::ur::rtde::ServoRegisters)); the
+//! program writes back a [`ScriptState`] and the last counter it consumed
+//! ([`RobotState`](crate::ur::rtde::RobotState)).
 //!
 //! The program ([`servo_script`]), exactly (the test emulator implements the same):
 //!
@@ -45,100 +38,17 @@ use std::time::{Duration, Instant};
 
 use thiserror::Error;
 
-use crate::rtde::recipe::check_register_offset;
+use crate::ur::registers::{ScriptMode, ScriptState, check_register_offset};
 
 /// The program's name: the text begins with `def sg_servo():` and ends with `end\n`.
 pub const SCRIPT_NAME: &str = "sg_servo";
 /// The controller's secondary client interface, which runs a program sent to it as text.
 pub const SECONDARY_PORT: u16 = 30002;
 
-/// Mode the driver writes to `input_int_register_{o}`; the program's reaction is on each variant.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
-pub enum ScriptMode {
-    /// 0: hold still: `stopl` if moving, else nothing; clears a trip; state Idle.
-    Idle,
-    /// 1: `servoj` to the target pose every cycle while the counter advances; the counter
-    /// unchanged for `watchdog_cycles` cycles: `stopl` and state Tripped until the mode leaves
-    /// Servo.
-    Servo,
-    /// 2: stop: `stopl` if moving; clears a trip; state Stopped. Unknown codes act as Stop.
-    Stop,
-    /// 3: `stopl`, state NotRunning, and the program ends.
-    Exit,
-}
-
-impl ScriptMode {
-    /// The register code.
-    #[must_use]
-    pub fn code(self) -> i32 {
-        match self {
-            Self::Idle => 0,
-            Self::Servo => 1,
-            Self::Stop => 2,
-            Self::Exit => 3,
-        }
-    }
-
-    /// The mode of a code, `None` if unknown.
-    #[must_use]
-    pub fn from_code(code: i32) -> Option<Self> {
-        match code {
-            0 => Some(Self::Idle),
-            1 => Some(Self::Servo),
-            2 => Some(Self::Stop),
-            3 => Some(Self::Exit),
-            _ => None,
-        }
-    }
-}
-
-/// State the program reports in `output_int_register_{o}`.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
-pub enum ScriptState {
-    /// 0: the program ended on Exit (also the register's value before any program ran).
-    NotRunning,
-    /// 1: running, not moving (mode Idle, or just started).
-    Idle,
-    /// 2: `servoj` to the driver's target this cycle.
-    Servoing,
-    /// 3: stopped on mode Stop (or an unknown mode code).
-    Stopped,
-    /// 4: stopped by the program's own watchdog: the counter did not advance for
-    /// `watchdog_cycles` cycles in mode Servo.
-    Tripped,
-}
-
-impl ScriptState {
-    /// The register code.
-    #[must_use]
-    pub fn code(self) -> i32 {
-        match self {
-            Self::NotRunning => 0,
-            Self::Idle => 1,
-            Self::Servoing => 2,
-            Self::Stopped => 3,
-            Self::Tripped => 4,
-        }
-    }
-
-    /// The state of a code, `None` if unknown.
-    #[must_use]
-    pub fn from_code(code: i32) -> Option<Self> {
-        match code {
-            0 => Some(Self::NotRunning),
-            1 => Some(Self::Idle),
-            2 => Some(Self::Servoing),
-            3 => Some(Self::Stopped),
-            4 => Some(Self::Tripped),
-            _ => None,
-        }
-    }
-}
-
 /// What the program is generated with.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ScriptParams {
-    /// First register (see the module docs; 24..=42).
+    /// First register (see [`registers`](crate::ur::registers); 24..=42).
     pub register_offset: u8,
     /// `servoj` time `t`: one controller cycle (s, 0.002 on e-Series; 0.002..=0.5).
     pub servo_period_s: f64,
@@ -243,6 +153,8 @@ pub fn servo_script(params: &ScriptParams) -> String {
         ScriptMode::Servo.code(),
         ScriptMode::Exit.code(),
     );
+    // The header names `ur_script.rs`, this module's file before the driver's folders were
+    // reorganised: kept so that the uploaded program's bytes did not change with the move.
     format!(
         "def {SCRIPT_NAME}():
   # shared-grasp servo program, generated by sg-arm-driver (ur_script.rs).
@@ -428,33 +340,6 @@ pub fn upload_script(
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn codes_round_trip() {
-        for m in [
-            ScriptMode::Idle,
-            ScriptMode::Servo,
-            ScriptMode::Stop,
-            ScriptMode::Exit,
-        ] {
-            assert_eq!(ScriptMode::from_code(m.code()), Some(m));
-        }
-        assert_eq!(ScriptMode::Servo.code(), 1);
-        assert_eq!(ScriptMode::from_code(4), None);
-        assert_eq!(ScriptMode::from_code(-1), None);
-        let states = [
-            ScriptState::NotRunning,
-            ScriptState::Idle,
-            ScriptState::Servoing,
-            ScriptState::Stopped,
-            ScriptState::Tripped,
-        ];
-        for (k, s) in states.into_iter().enumerate() {
-            assert_eq!(s.code(), i32::try_from(k).expect("small"));
-            assert_eq!(ScriptState::from_code(s.code()), Some(s));
-        }
-        assert_eq!(ScriptState::from_code(5), None);
-    }
 
     #[test]
     fn params_validate() {

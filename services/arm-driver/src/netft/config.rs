@@ -1,11 +1,11 @@
-//! The driver's config sections live in `sg-config` ([`sg_config::NetFtConfig`] is a setup's
-//! `[ft_sensor]`, [`sg_config::UrRtde`] its `[ur_rtde]`), so that one setup file validates as a
-//! whole; this module turns them into the driver's working types.
+//! The `[ft_sensor]` section of a setup lives in `sg-config` ([`sg_config::NetFtConfig`]), so
+//! that one setup file validates as a whole; this module turns it into the client's working
+//! types: the sensor mounting as an isometry and the tool's gravity and offset compensation.
 
 use nalgebra::{Isometry3, Quaternion, Translation3, UnitQuaternion, Vector3};
-pub use sg_config::{ConfigError, FramePose, NetFtConfig, UrRtde};
+use sg_config::{FramePose, NetFtConfig};
 
-use crate::compensation::ToolCompensation;
+use super::compensation::ToolCompensation;
 
 /// A validated [`FramePose`] as an isometry (the quaternion is renormalised).
 #[must_use]

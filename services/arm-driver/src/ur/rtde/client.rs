@@ -26,9 +26,10 @@ use super::protocol::{
     decode_controller_package,
 };
 use super::recipe::{
-    INPUT_TYPES, OUTPUT_TYPES, RobotState, ServoRegisters, check_register_offset,
-    input_variable_names, output_variable_names,
+    INPUT_TYPES, OUTPUT_TYPES, RobotState, ServoRegisters, input_variable_names,
+    output_variable_names,
 };
+use crate::ur::registers::check_register_offset;
 
 /// Text messages kept for [`RtdeClient::take_text_messages`]; older ones are dropped.
 pub const MAX_TEXT_MESSAGES: usize = 64;

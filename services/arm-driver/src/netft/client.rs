@@ -1,6 +1,6 @@
 //! [`NetFtClient`]: the RDT client over a connected `std::net::UdpSocket`. It starts streaming
 //! (retrying, since UDP can drop the request), receives records, runs them through
-//! [`sequence`](crate::sequence) and [`compensation`](crate::compensation) and yields
+//! [`sequence`](super::sequence) and [`compensation`](super::compensation) and yields
 //! `sg_msgs::FtSample`s with the wrench in the tool frame.
 
 use std::io::ErrorKind;
@@ -8,16 +8,16 @@ use std::net::{SocketAddr, ToSocketAddrs, UdpSocket};
 use std::time::{Duration, Instant};
 
 use nalgebra::{Isometry3, UnitQuaternion};
-use sg_config::seconds_to_ns;
+use sg_config::{ConfigError, NetFtConfig, seconds_to_ns};
 use sg_msgs::{FtSample, FtStatus};
 use thiserror::Error;
 
-use crate::compensation::{
+use super::compensation::{
     LowPass, SoftwareBias, ToolCompensation, Wrench, wrench_from_counts, wrench_in_tool,
 };
-use crate::config::{self, ConfigError, NetFtConfig};
-use crate::rdt::{RECORD_LEN, RdtRecord, RdtRequest};
-use crate::sequence::{Acceptance, DeviceErrorLatch, Freshness, SequenceCounters, SequenceTracker};
+use super::config;
+use super::rdt::{RECORD_LEN, RdtRecord, RdtRequest};
+use super::sequence::{Acceptance, DeviceErrorLatch, Freshness, SequenceCounters, SequenceTracker};
 
 /// Why the client failed.
 #[derive(Debug, Error)]

@@ -1,5 +1,5 @@
 //! [`ServoGate`]: the driver's last line of defence between the executor's `ArmCommand`s and the
-//! robot (issue 7, item 3). Pure: it sees the measured pose, the newest command and the time, and
+//! robot, whatever any other process got wrong. Pure: it sees the measured pose, the newest command and the time, and
 //! says what to write to the robot. The executor checks the same limits first; anything that
 //! reaches the gate out of limits means a misbehaving process, so the gate stops the arm.
 //!
