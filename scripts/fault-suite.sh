@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# The full fault-injection suite (issue 12): every case of tests/tests/fault_injection.rs with
+# The full fault-injection suite: every case of tests/tests/fault_injection.rs with
 # 20 seeded fault times each (SG_FAULT_RUNS), release build, one case at a time. Prints one line
 # per run and a "[case] n/N completed within tolerance" line per case; the numbers go to
 # docs/BENCHMARKS.md. CI runs the same tests with one run each.

@@ -1,4 +1,4 @@
-//! Fault injection (issue 12, item 10): run a task through `sg launch` with the simulator's
+//! Fault injection: run a task through `sg launch` with the simulator's
 //! truth trace on, SIGKILL or SIGSTOP one process at a seeded random time, and check what the
 //! world did against invariants that must hold whatever the fault:
 //!
@@ -8,7 +8,7 @@
 //! - the object never moves further in one tick than the physics allows;
 //! - every step the simulator took passed its own physics check (`failed solves` counted).
 //!
-//! The times come from the simulator's SplitMix64 (`sg_sim::rng`), seeded per run, so a
+//! The times come from the project's SplitMix64 (`sg-rng`), seeded per run, so a
 //! failing case names its seed and can be replayed.
 
 use std::path::Path;
@@ -16,7 +16,7 @@ use std::process::ExitStatus;
 use std::time::{Duration, Instant};
 
 use serde_json::Value;
-use sg_sim::rng::GaussianRng;
+use sg_rng::GaussianRng;
 
 use crate::{Proc, TempDir, binary};
 

@@ -1,5 +1,5 @@
 //! The pose estimator's drift against the simulator's truth, over the real processes in
-//! lockstep (issue 6, item 3): `sg-sim` (the Fig. 7 block, `config/sim-finger-block.toml`), `sg action
+//! lockstep: `sg-sim` (the Fig. 7 block, `config/sim-finger-block.toml`), `sg action
 //! publish` with the action `sg plan` selects for a shipped scene, `sg-hfvc-executor`, and
 //! `sg-pose-estimator`, each under the test's own iceoryx2 prefix. Estimates and `sg/sim/truth`
 //! are matched by stamp (same tick, same stamp); the drift is printed and held to a generous

@@ -1,4 +1,4 @@
-//! The fault-injection suite (issue 12, item 10): `sg launch` runs of the lockstep cube flip
+//! The fault-injection suite: `sg launch` runs of the lockstep cube flip
 //! (Fig. 6) and the real-time Fig. 7 pivot, with one process SIGKILLed or SIGSTOPped at a seeded
 //! random time. Every run is checked against the invariants of the simulator's truth trace (no
 //! command step over the limits, no force over the wrench limit for more than one tick, no

@@ -1,4 +1,4 @@
-//! The whole process set through `sg launch` (issue 6), lockstep, each test under its own
+//! The whole process set through `sg launch`, lockstep, each test under its own
 //! iceoryx2 prefix: the block slide and the four-stage cube flip reach their goals by the
 //! simulator's truth with no executor fault and the planned modes observed, and a planner
 //! SIGKILLed mid-task makes the executor hold, is restarted by the launcher, and the task still

@@ -1,4 +1,4 @@
-//! The servo half as real processes in lockstep (issue 5): `sg-sim` (the Fig. 7 finger and
+//! The servo half as real processes in lockstep: `sg-sim` (the Fig. 7 finger and
 //! block), `sg action publish` with one fixed action planned by `sg plan` at the start pose, and
 //! `sg-hfvc-executor`, each under the test's own iceoryx2 prefix. The simulator's truth trace
 //! decides: the "sff" pivot, the "llf" slide, the same "sff" on a μ = 0.25 table (where the

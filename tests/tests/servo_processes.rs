@@ -1,4 +1,4 @@
-//! Process lifecycle of the servo half (issue 5): Ctrl-C shuts each process down cleanly (the
+//! Process lifecycle of the servo half: Ctrl-C shuts each process down cleanly (the
 //! executor holds first), and a SIGKILLed process is restarted at once without stale shared
 //! memory getting in the way (its single-writer slot is freed by the dead-node cleanup at
 //! start). Lockstep, so the outcome does not depend on how loaded the machine is.

@@ -1,4 +1,4 @@
-//! A wrench over its limit makes the arm safer, never keeps pressing (issue 12, item 1), on the
+//! A wrench over its limit makes the arm safer, never keeps pressing, on the
 //! real processes in lockstep (`sg-sim` with the Fig. 7 finger on the block, `sg action
 //! publish`, `sg-hfvc-executor`), judged on the simulator's truth trace (the simulated FT is
 //! the fingertip spring: the force the hand applies):

@@ -481,7 +481,7 @@ pub const NEAREST_EDGE_TOLERANCE_M: f64 = 1e-9;
 ///   onto the adjacent perpendicular edge exactly at its end, with a "gap" of minus those
 ///   millimetres: taken as a contact, that phantom penetration made the step QP push the cube
 ///   by ~35 mm and turn it by exactly μ = 1.2 rad in one tick (the friction-cone edges
-///   `n ± μ t` of the phantom row), the simulator's teleport of issue 12;
+///   `n ± μ t` of the phantom row), the simulator's teleport the fault-injection runs found;
 /// * inside every edge's half-plane it penetrates, and only its nearest edge (the largest gap)
 ///   is the way out.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]

@@ -9,7 +9,7 @@
 use std::path::Path;
 
 use serde::Deserialize;
-use sg_msgs::{HfvcAction, MsgError, mode};
+use sg_msgs::{ActionStamp, HfvcAction, MsgError, PlannedControl};
 use thiserror::Error;
 
 /// Why an action file cannot become an [`HfvcAction`].
@@ -193,7 +193,9 @@ pub fn parse_action(
             n_av: h.n_av,
         });
     }
-    let padded = |field: &'static str, values: &[f64], expected: u8| {
+    // The file's counts and lists must agree (named in the file's terms before the action
+    // itself is built and validated).
+    for (field, values, expected) in [("w_av", &h.w_av, h.n_av), ("eta_af", &h.eta_af, h.n_af)] {
         let expected = usize::from(expected);
         if values.len() != expected {
             return Err(ActionFileError::Length {
@@ -203,34 +205,24 @@ pub fn parse_action(
                 expected,
             });
         }
-        let mut out = [0.0; 3];
-        out[..expected].copy_from_slice(values);
-        Ok(out)
-    };
-    let invalid = |source| ActionFileError::Invalid {
-        path: path.to_owned(),
-        source,
-    };
-    let (letters, len) = mode::encode("mode", &block.mode).map_err(invalid)?;
-    let action = HfvcAction {
-        seq: 0,
-        stamp_ns: 0,
-        based_on_estimate_seq: 0,
-        estimate_object_pose_in_plane: [0.0; 3],
-        estimate_hand_pose_in_plane: [0.0; 3],
-        valid_for_ns,
+    }
+    let control = PlannedControl {
+        mode: &block.mode,
+        r_a: h.r_a,
+        w_av: &h.w_av,
+        eta_af: &h.eta_af,
         psi: block.psi,
         characteristic_length_m: length,
-        r_a: h.r_a,
-        w_av: padded("w_av", &h.w_av, h.n_av)?,
-        eta_af: padded("eta_af", &h.eta_af, h.n_af)?,
-        stage,
-        mode: letters,
-        mode_len: len,
-        n_af: h.n_af,
-        n_av: h.n_av,
     };
-    action.validate().map_err(invalid)?;
+    let stamp = ActionStamp {
+        valid_for_ns,
+        stage,
+        ..ActionStamp::default()
+    };
+    let action = HfvcAction::new(&control, &stamp).map_err(|source| ActionFileError::Invalid {
+        path: path.to_owned(),
+        source,
+    })?;
     Ok(ActionSpec { action })
 }
 

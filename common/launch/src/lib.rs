@@ -29,7 +29,8 @@
 //!   then the summary is printed (and with `--summary-json` written as JSON).
 //!
 //! The pure parts ([`spec`], [`restart`], [`escalation`], [`summary`], [`mode_match`]) are
-//! unit-tested without processes; [`supervisor`] is the loop wiring them to processes.
+//! unit-tested without processes; [`supervisor`] is the loop wiring them to processes, its
+//! phases unit-tested one by one with stand-in binaries (shell scripts, `testing`).
 
 pub mod action_file;
 pub mod child;
@@ -43,6 +44,8 @@ pub mod spec;
 pub mod summary;
 pub mod supervisor;
 pub mod task_link;
+#[cfg(test)]
+mod testing;
 
 use std::io::Write as _;
 use std::path::PathBuf;

@@ -66,36 +66,8 @@ pub const MAX_SAMPLES: usize = 10_000_000;
 /// Samples evaluated by a worker between two looks at the shared work counter.
 const CHUNK: usize = 16;
 
-/// The SplitMix64 generator (Steele, Lea & Flood, "Fast splittable pseudorandom number
-/// generators", OOPSLA 2014; the version of Vigna's `splitmix64.c`): a 64-bit counter advanced
-/// by the golden-ratio increment `0x9E3779B97F4A7C15`, each output a bijective mix of the
-/// counter. Small, fast, and fully determined by its seed.
-#[derive(Debug, Clone, PartialEq, Eq)]
-pub struct SplitMix64 {
-    state: u64,
-}
-
-impl SplitMix64 {
-    /// A generator whose first output mixes `seed + 0x9E3779B97F4A7C15`.
-    pub fn new(seed: u64) -> Self {
-        Self { state: seed }
-    }
-
-    /// The next 64 uniformly distributed bits.
-    pub fn next_u64(&mut self) -> u64 {
-        self.state = self.state.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.state;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^ (z >> 31)
-    }
-
-    /// A uniform number in `[0, 1)`: the top 53 bits of [`SplitMix64::next_u64`] times 2⁻⁵³.
-    pub fn next_f64(&mut self) -> f64 {
-        const SCALE: f64 = 1.0 / (1u64 << 53) as f64;
-        (self.next_u64() >> 11) as f64 * SCALE
-    }
-}
+/// The seeded generator of the uniform samples (the project's one generator, `sg-rng`).
+pub use sg_rng::SplitMix64;
 
 /// The upper end of a [`Range`].
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -812,28 +784,6 @@ pub fn run_sweep(
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    /// The reference outputs of Vigna's `splitmix64.c` for seed 1234567.
-    #[test]
-    fn splitmix64_matches_the_reference() {
-        let mut rng = SplitMix64::new(1_234_567);
-        let got: Vec<u64> = (0..5).map(|_| rng.next_u64()).collect();
-        assert_eq!(
-            got,
-            [
-                6_457_827_717_110_365_317,
-                3_203_168_211_198_807_973,
-                9_817_491_932_198_370_423,
-                4_593_380_528_125_082_431,
-                16_408_922_859_458_223_821,
-            ]
-        );
-        let mut rng = SplitMix64::new(7);
-        for _ in 0..1000 {
-            let u = rng.next_f64();
-            assert!((0.0..1.0).contains(&u), "{u}");
-        }
-    }
 
     #[test]
     fn grid_points_include_both_ends() {

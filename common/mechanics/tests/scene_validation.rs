@@ -768,7 +768,7 @@ fn huge_normal_normalizes_to_unit_length() {
     assert!((n.norm() - 1.0).abs() < 1e-12, "{n:?}");
 }
 
-// ---------------------------------------------------------------- sane ranges (issue 12)
+// ---------------------------------------------------------------- sane ranges (bad input)
 
 #[test]
 fn positions_beyond_the_workspace_bound_are_out_of_range() {

@@ -64,6 +64,14 @@ pub enum MsgError {
         /// Position of the byte.
         index: usize,
     },
+    /// More set-points than the three planar axes.
+    #[error("{field} has {len} set-points, more than the 3 planar axes")]
+    SetPointCount {
+        /// Field name.
+        field: &'static str,
+        /// The number given.
+        len: usize,
+    },
     /// `n_af + n_av != 3`.
     #[error("n_af ({n_af}) + n_av ({n_av}) must be 3")]
     AxisCount {

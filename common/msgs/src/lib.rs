@@ -67,7 +67,7 @@ pub use executor::{
     FaultCode, FaultReaction, HoldReason, RequestKind,
 };
 pub use mode::{MAX_MODE_LEN, ModeLetter};
-pub use planner::{HfvcAction, PlanStatus, PlannerStatus};
+pub use planner::{ActionStamp, HfvcAction, PlanStatus, PlannedControl, PlannerStatus};
 pub use pose::ObjectEstimate;
 pub use sim::{
     ContactBody, MAX_TRUTH_CONTACTS, ObjectFeature, SimTruth, SolverStatus, TruthContact,

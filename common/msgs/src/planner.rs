@@ -44,11 +44,14 @@ pub struct HfvcAction {
     /// `R_a`, row-major (`r_a[row][col]`); orthonormal for actions from our planner.
     pub r_a: [[f64; 3]; 3],
     /// Velocity set-points of the velocity-controlled axes (`w_av[..n_av]`, each ≥ 0 after the
-    /// planner's sign normalization): m/s for translation, rad/s for rotation, in the
-    /// generalized coordinates described above.
+    /// planner's sign normalization), in the **scaled** twist coordinates `[vx, vy, L·ω]`
+    /// rotated by `r_a`: every entry is in m/s, rotation included (an angular rate ω appears as
+    /// `L·ω`; divide by `characteristic_length_m` for rad/s).
     pub w_av: [f64; 3],
-    /// Force set-points of the force-controlled axes (`eta_af[..n_af]`): N for force, N·m for
-    /// torque, force applied by the robot on the object.
+    /// Force set-points of the force-controlled axes (`eta_af[..n_af]`), the wrench the robot
+    /// applies on the object in the **scaled** wrench coordinates `[fx, fy, τ/L]` rotated by
+    /// `r_a`: every entry is in N, torque included (a torque τ appears as `τ/L`; multiply by
+    /// `characteristic_length_m` for N·m).
     pub eta_af: [f64; 3],
     /// Task stage the action belongs to.
     pub stage: u32,
@@ -63,7 +66,77 @@ pub struct HfvcAction {
     pub n_av: u8,
 }
 
+/// What a planner decides for an action: the mode, the hybrid force-velocity control and its
+/// margin (as `sg plan` prints them: scaled coordinates, `w_av` with `n_av` entries, `eta_af`
+/// with `n_af` entries).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PlannedControl<'a> {
+    /// The chosen mode's letters, environment contacts first (e.g. `"sff"`).
+    pub mode: &'a str,
+    /// `R_a`, row-major.
+    pub r_a: [[f64; 3]; 3],
+    /// The velocity set-points, one per velocity-controlled axis (scaled: m/s).
+    pub w_av: &'a [f64],
+    /// The force set-points, one per force-controlled axis (scaled: N).
+    pub eta_af: &'a [f64],
+    /// Ψ of the mode.
+    pub psi: f64,
+    /// The characteristic length `L` of the scaled coordinates (m).
+    pub characteristic_length_m: f64,
+}
+
+/// When and for how long an action applies, and what it was planned from.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct ActionStamp {
+    /// The stamp (the estimate's, or the driver clock's for a fixed action), ns.
+    pub stamp_ns: u64,
+    /// The horizon after `stamp_ns`, ns.
+    pub valid_for_ns: u64,
+    /// The task stage.
+    pub stage: u32,
+    /// `seq` of the estimate the plan started from (0: none).
+    pub based_on_estimate_seq: u64,
+    /// That estimate's object pose in the task plane, `[x_m, y_m, theta_rad]`.
+    pub estimate_object_pose_in_plane: [f64; 3],
+    /// That estimate's hand pose in the task plane, `[x_m, y_m, theta_rad]`.
+    pub estimate_hand_pose_in_plane: [f64; 3],
+}
+
 impl HfvcAction {
+    /// The one way to build an action (the mode planner and `sg action publish` both use it):
+    /// `n_af` and `n_av` are the numbers of set-points, the set-points are zero-padded to the
+    /// three axes, the mode's letters encoded, and the result validated ([`Self::validate`]).
+    /// `seq` is 0: the publisher numbers its samples.
+    ///
+    /// # Errors
+    /// [`MsgError`] naming the field: more than three set-points, a bad mode, or whatever
+    /// [`Self::validate`] rejects.
+    pub fn new(control: &PlannedControl<'_>, stamp: &ActionStamp) -> Result<Self, MsgError> {
+        let (mode, mode_len) = mode::encode("mode", control.mode)?;
+        let (w_av, n_av) = padded("w_av", control.w_av)?;
+        let (eta_af, n_af) = padded("eta_af", control.eta_af)?;
+        let action = Self {
+            seq: 0,
+            stamp_ns: stamp.stamp_ns,
+            based_on_estimate_seq: stamp.based_on_estimate_seq,
+            estimate_object_pose_in_plane: stamp.estimate_object_pose_in_plane,
+            estimate_hand_pose_in_plane: stamp.estimate_hand_pose_in_plane,
+            valid_for_ns: stamp.valid_for_ns,
+            psi: control.psi,
+            characteristic_length_m: control.characteristic_length_m,
+            r_a: control.r_a,
+            w_av,
+            eta_af,
+            stage: stamp.stage,
+            mode,
+            mode_len,
+            n_af,
+            n_av,
+        };
+        action.validate()?;
+        Ok(action)
+    }
+
     /// The chosen mode as a string.
     pub fn mode_str(&self) -> &str {
         mode::as_str(&self.mode, self.mode_len)
@@ -209,4 +282,16 @@ impl PlannerStatus {
         }
         Ok(())
     }
+}
+
+/// `values` zero-padded to the three planar axes, and how many there were.
+fn padded(field: &'static str, values: &[f64]) -> Result<([f64; 3], u8), MsgError> {
+    let mut out = [0.0; 3];
+    let len = values.len();
+    match out.get_mut(..len) {
+        Some(used) => used.copy_from_slice(values),
+        None => return Err(MsgError::SetPointCount { field, len }),
+    }
+    // At most 3 here.
+    Ok((out, len as u8))
 }

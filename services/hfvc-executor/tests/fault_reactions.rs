@@ -1,4 +1,4 @@
-//! Fault reactions that leave the arm safer (issue 12, item 1; ARCHITECTURE §4): a wrench over
+//! Fault reactions that leave the arm safer (ARCHITECTURE.md, "Falling behind without falling over"): a wrench over
 //! its limit is relieved, never held while pressing; transient input gaps hold and resume when
 //! the setup allows it; every fault occurrence is counted; actions stamped in the future or
 //! asking for more force than the limits allow are rejected.

@@ -20,7 +20,7 @@
 use sg_config::seconds_to_ns;
 use sg_geometry::{Pose2, Vector2};
 use sg_mechanics::{PlannerSettings, Solution, plan};
-use sg_msgs::{HfvcAction, ObjectEstimate, PlanStatus, PlannerStatus, mode};
+use sg_msgs::{ActionStamp, HfvcAction, ObjectEstimate, PlanStatus, PlannedControl, PlannerStatus};
 use sg_task::{BuiltScene, Observation, StageEvent, StageTracker, Task, TaskProgress, build_scene};
 
 /// Settings of the planner core.
@@ -132,13 +132,6 @@ fn u32_of(n: usize) -> u32 {
 
 fn pose(p: [f64; 3]) -> Pose2 {
     Pose2::new(p[2], Vector2::new(p[0], p[1]))
-}
-
-/// `values` in a fixed array of 3, zero-padded (`None` for more than 3).
-fn padded(values: &[f64]) -> Option<[f64; 3]> {
-    let mut out = [0.0; 3];
-    out.get_mut(..values.len())?.copy_from_slice(values);
-    Some(out)
 }
 
 impl Planner {
@@ -304,32 +297,24 @@ impl Planner {
         mode_letters: &str,
         s: &Solution,
     ) -> Result<HfvcAction, String> {
-        let (letters, mode_len) =
-            mode::encode("mode", mode_letters).map_err(|e| format!("mode {mode_letters}: {e}"))?;
         let r = &s.hfvc.r_a;
-        let too_many = || "more than 3 set-points".to_owned();
-        let action = HfvcAction {
-            seq: 0,
+        let control = PlannedControl {
+            mode: mode_letters,
+            r_a: std::array::from_fn(|i| std::array::from_fn(|j| r[(i, j)])),
+            w_av: &s.hfvc.w_av,
+            eta_af: &s.eta_af,
+            psi: s.psi,
+            characteristic_length_m: self.task.characteristic_length_m,
+        };
+        let stamp = ActionStamp {
             stamp_ns: estimate.stamp_ns,
+            valid_for_ns: self.options.valid_for_ns,
+            stage: u32_of(stage),
             based_on_estimate_seq: estimate.seq,
             estimate_object_pose_in_plane: estimate.object_pose_in_plane,
             estimate_hand_pose_in_plane: estimate.hand_pose_in_plane,
-            valid_for_ns: self.options.valid_for_ns,
-            psi: s.psi,
-            characteristic_length_m: self.task.characteristic_length_m,
-            r_a: std::array::from_fn(|i| std::array::from_fn(|j| r[(i, j)])),
-            w_av: padded(&s.hfvc.w_av).ok_or_else(too_many)?,
-            eta_af: padded(&s.eta_af).ok_or_else(too_many)?,
-            stage: u32_of(stage),
-            mode: letters,
-            mode_len,
-            n_af: u8::try_from(s.hfvc.n_af).map_err(|_| too_many())?,
-            n_av: u8::try_from(s.hfvc.n_av).map_err(|_| too_many())?,
         };
-        action
-            .validate()
-            .map_err(|e| format!("the planned action is invalid: {e}"))?;
-        Ok(action)
+        HfvcAction::new(&control, &stamp).map_err(|e| format!("the planned action is invalid: {e}"))
     }
 }
 

@@ -3,7 +3,7 @@
 
 use sg_config::FtSensor;
 
-use crate::rng::GaussianRng;
+use sg_rng::GaussianRng;
 
 /// A reading in the tool frame: force x y z (N) and torque x y z (N·m).
 #[derive(Debug, Clone, Copy, PartialEq)]

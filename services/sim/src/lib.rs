@@ -7,7 +7,7 @@
 //! - [`step_check`]: the physics check every step's solution passes before it is applied;
 //! - [`simulator`]: [`Simulator`], the stiff flange, the tip spring and the step;
 //! - [`mode_window`]: the windowed per-contact mode letters (ground truth);
-//! - [`ft_sensor`], [`rng`]: the simulated FT sensor and its seeded noise;
+//! - [`ft_sensor`]: the simulated FT sensor and its seeded noise (`sg_rng::GaussianRng`);
 //! - [`command`]: an `ArmCommand` checked and projected into the task plane;
 //! - [`truth`]: the wire payloads (`ArmState`, `FtSample`, `SimTruth`) of a tick.
 //!
@@ -46,7 +46,6 @@ pub mod contact;
 pub mod ft_sensor;
 pub mod mode_window;
 pub mod qp;
-pub mod rng;
 pub mod service;
 pub mod simulator;
 pub mod step_check;

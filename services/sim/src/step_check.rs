@@ -1,4 +1,4 @@
-//! The physics check of every step's QP solution (issue 12: "a simulator that cannot
+//! The physics check of every step's QP solution ("a simulator that cannot
 //! teleport"). A solution clarabel calls solved is applied only if it is also what the model
 //! allows:
 //!

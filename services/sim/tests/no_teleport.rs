@@ -1,4 +1,4 @@
-//! The simulator's teleport (issue 12): in 3 of ~30 off-nominal cube runs the cube moved
+//! The simulator's teleport (found by the fault-injection runs): in 3 of ~30 off-nominal cube runs the cube moved
 //! 29–35 mm and turned exactly 1.2 rad in one 2 ms step. Reproduced here from off-nominal
 //! cube–palm states (the cube tilted on its corner or lying on a side, the palm at an angle on
 //! it, planner-like pushes, the executor's 40 N freeze): a palm end resting on a cube side
@@ -10,8 +10,8 @@
 
 use sg_geometry::contact_pairs::ContactFeature;
 use sg_geometry::{Pose2, Vector2};
+use sg_rng::GaussianRng;
 use sg_sim::Simulator;
-use sg_sim::rng::GaussianRng;
 
 fn world() -> sg_config::SimWorld {
     let path = concat!(
