@@ -85,12 +85,12 @@ fn run(tag: &str, run: &Run) -> Drift {
     estimator.wait_for_line("mode ", Duration::from_secs(10));
 
     let node = iso.context().create_node("drift_test").expect("node");
-    let truth_sub = qos::open_sim_truth(&node)
+    let truth_sub = qos::open::<sg_msgs::SimTruth, _>(&node)
         .expect("topic")
         .subscriber_builder()
         .create()
         .expect("subscriber");
-    let estimate_sub = qos::open_object_estimate(&node)
+    let estimate_sub = qos::open::<sg_msgs::ObjectEstimate, _>(&node)
         .expect("topic")
         .subscriber_builder()
         .create()

@@ -105,7 +105,8 @@ fn a_planner_killed_mid_task_is_restarted_and_the_task_completes() {
     run.wait_for_line("planner ready", Duration::from_secs(120));
 
     let node = iso.context().create_node("test_observer").expect("node");
-    let status_topic = qos::open_executor_status(&node).expect("open executor status");
+    let status_topic =
+        qos::open::<sg_msgs::ExecutorStatus, _>(&node).expect("open executor status");
     let subscriber = status_topic
         .subscriber_builder()
         .create()

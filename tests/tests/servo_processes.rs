@@ -49,7 +49,7 @@ fn ctrl_c_makes_the_executor_hold_then_exit_and_the_sim_exit() {
     let mut executor = spawn_executor(iso.prefix());
 
     let node = iso.context().create_node("test_observer").expect("node");
-    let commands = qos::open_arm_command(&node).expect("open command topic");
+    let commands = qos::open::<sg_msgs::ArmCommand, _>(&node).expect("open command topic");
     let subscriber = commands.subscriber_builder().create().expect("subscriber");
     let receive =
         || -> Option<ArmCommand> { subscriber.receive().ok().flatten().map(|s| *s.payload()) };
@@ -95,7 +95,7 @@ fn a_sigkilled_process_restarts_at_once() {
     let mut executor = spawn_executor(iso.prefix());
 
     let node = iso.context().create_node("test_observer").expect("node");
-    let truth = qos::open_sim_truth(&node).expect("open truth topic");
+    let truth = qos::open::<sg_msgs::SimTruth, _>(&node).expect("open truth topic");
     let subscriber = truth.subscriber_builder().create().expect("subscriber");
     let newest_tick = || -> Option<u64> {
         let mut newest = None;

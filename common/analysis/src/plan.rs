@@ -7,6 +7,7 @@ use std::time::Instant;
 
 use crate::mode_arg::{ModeArgError, parse_mode};
 use serde::Serialize;
+use sg_mechanics::Stamped;
 use sg_mechanics::{
     CandidateOutcome, Mode, PhiGVariant, Plan, PlanError, PlannerSettings, Scene, Solution, plan,
     stamp_mode,
@@ -193,12 +194,12 @@ impl PlanReport {
             .outcomes
             .iter()
             .map(|o| match &o.result {
-                Ok(s) => SolutionEntry {
+                Stamped::Solved(s) => SolutionEntry {
                     mode: o.mode.to_string(),
                     status: "solved",
                     details: solved_details(plan, s),
                 },
-                Err(why) => SolutionEntry {
+                Stamped::Rejected(why) => SolutionEntry {
                     mode: o.mode.to_string(),
                     status: why.reason(),
                     details: rejected_details(o),
@@ -641,12 +642,12 @@ mod tests {
         let ffff: Mode = "ffff".parse().expect("valid letters");
         let default = stamp_mode(&scene, &ffff, &PlannerSettings::default()).expect("plans");
         assert_eq!(
-            default.outcomes[0].result.as_ref().err(),
+            default.outcomes[0].result.rejection(),
             Some(&Rejection::GoalInconsistent)
         );
         let authors = stamp_mode(&scene, &ffff, &PlannerSettings::authors_compat()).expect("plans");
         assert_eq!(
-            authors.outcomes[0].result.as_ref().err(),
+            authors.outcomes[0].result.rejection(),
             Some(&Rejection::NoHfvc(
                 sg_mechanics::hfvc::HfvcRejection::NothingToCommand
             ))

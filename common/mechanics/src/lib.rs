@@ -61,8 +61,8 @@ pub use margin::{MarginError, PhiG, PhiGVariant, Sigma, phi_g, sigma};
 pub use mode::{ContactMode, Mode};
 pub use params::{Parameter, ParameterError};
 pub use planner::{
-    CandidateOutcome, Plan, PlanError, PlanStatus, PlannerSettings, Rejection, Solution, plan,
-    stamp_mode, stamp_mode_with_hfvc,
+    CandidateOutcome, Plan, PlanError, PlanStatus, PlannerSettings, Rejection, Solution, Stamped,
+    plan, stamp_mode, stamp_mode_with_hfvc,
 };
 pub use scene::{Contact, Scene, SceneError, SceneFile, VelocityGoal};
 pub use tolerances::Tolerances;

@@ -192,7 +192,7 @@ pub struct CandidateOutcome {
     /// Its Φ_g; `None` when the mode has none (not enumerated, or not F-feasible).
     pub phi_g: Option<f64>,
     /// Solved, or why not.
-    pub result: Result<Solution, Rejection>,
+    pub result: Stamped,
 }
 
 /// The overall result of planning.
@@ -234,7 +234,7 @@ impl Plan {
     /// The winning outcome and its solution.
     pub fn selected_solution(&self) -> Option<(&CandidateOutcome, &Solution)> {
         let outcome = &self.outcomes[self.selected?];
-        outcome.result.as_ref().ok().map(|s| (outcome, s))
+        outcome.result.solution().map(|s| (outcome, s))
     }
 }
 
@@ -254,11 +254,11 @@ struct Record<'a> {
 }
 
 /// What Procedure WrenchStamping concluded for one goal mode.
-// By value on purpose: it is returned once per candidate and unpacked at once, so boxing the
-// solution would only add an allocation to the planning loop.
+// By value on purpose: one per candidate, read in place; boxing the solution would only add an
+// allocation per candidate to the planning loop.
 #[allow(clippy::large_enum_variant)]
 #[derive(Debug, Clone, PartialEq)]
-enum Stamped {
+pub enum Stamped {
     /// It ran to line 24: a control and its margin Ψ.
     Solved(Solution),
     /// It returned ∅ (or the mode was never a candidate), for this reason.
@@ -266,11 +266,19 @@ enum Stamped {
 }
 
 impl Stamped {
-    /// As [`CandidateOutcome::result`] states it.
-    fn into_result(self) -> Result<Solution, Rejection> {
+    /// The solution, if solved.
+    pub fn solution(&self) -> Option<&Solution> {
         match self {
-            Stamped::Solved(solution) => Ok(solution),
-            Stamped::Rejected(rejection) => Err(rejection),
+            Stamped::Solved(solution) => Some(solution),
+            Stamped::Rejected(_) => None,
+        }
+    }
+
+    /// Why not, if rejected.
+    pub fn rejection(&self) -> Option<&Rejection> {
+        match self {
+            Stamped::Solved(_) => None,
+            Stamped::Rejected(rejection) => Some(rejection),
         }
     }
 }
@@ -498,7 +506,7 @@ impl<'a> Context<'a> {
                     mode_index: Some(r.index),
                     mode: r.mode.clone(),
                     phi_g: Some(r.phi_g),
-                    result: stamp(r)?.into_result(),
+                    result: stamp(r)?,
                 })
             })
             .collect()
@@ -518,13 +526,13 @@ impl<'a> Context<'a> {
                 mode_index: Some(i),
                 mode: mode.clone(),
                 phi_g: Some(r.phi_g),
-                result: stamp(r)?.into_result(),
+                result: stamp(r)?,
             },
             (i, _) => CandidateOutcome {
                 mode_index: i,
                 mode: mode.clone(),
                 phi_g: i.and_then(|i| self.modes.modes[i].phi_g()),
-                result: Err(Rejection::NotACandidate),
+                result: Stamped::Rejected(Rejection::NotACandidate),
             },
         })
     }
@@ -609,7 +617,7 @@ impl Plan {
     fn select(modes: ModeSet, outcomes: Vec<CandidateOutcome>, tolerances: &Tolerances) -> Self {
         let mut selected: Option<(usize, f64)> = None;
         for (i, o) in outcomes.iter().enumerate() {
-            if let Ok(s) = &o.result
+            if let Some(s) = o.result.solution()
                 && selected.is_none_or(|(_, best)| s.psi > best + tolerances.psi_tie)
             {
                 selected = Some((i, s.psi));

@@ -57,7 +57,7 @@ use crate::hfvc::Hfvc;
 use crate::jacobian::{ContactJacobians, ModeLengthError};
 use crate::mode::Mode;
 use crate::params::{Parameter, ParameterError};
-use crate::planner::{PlanError, PlannerSettings, stamp_mode, stamp_mode_with_hfvc};
+use crate::planner::{PlanError, PlannerSettings, Stamped, stamp_mode, stamp_mode_with_hfvc};
 use crate::scene::Scene;
 
 /// The most samples one sweep may have (uniform samples or grid points).
@@ -535,12 +535,12 @@ impl<'a> Evaluator<'a> {
                 })?;
                 let status = plan.status.name();
                 match plan.outcomes.into_iter().next().map(|o| o.result) {
-                    Some(Ok(solution)) => Some(solution.hfvc),
+                    Some(Stamped::Solved(solution)) => Some(solution.hfvc),
                     rejected => {
                         return Err(SweepError::NoNominalHfvc {
                             mode: spec.mode.to_string(),
                             reason: match rejected {
-                                Some(Err(rejection)) => rejection.reason(),
+                                Some(Stamped::Rejected(rejection)) => rejection.reason(),
                                 _ => status,
                             },
                         });
@@ -646,7 +646,7 @@ impl<'a> Evaluator<'a> {
             Some(hfvc) => {
                 let plan = stamp_mode_with_hfvc(scene, &spec.mode, hfvc, &spec.settings)?;
                 let outcome = plan.outcomes.first();
-                let psi = outcome.and_then(|o| o.result.as_ref().ok().map(|s| s.psi));
+                let psi = outcome.and_then(|o| o.result.solution().map(|s| s.psi));
                 Ok(SampleResult {
                     params,
                     phi_g: outcome.and_then(|o| o.phi_g),

@@ -83,7 +83,7 @@ fn competitors(p: &Plan, mode: &str) -> Vec<String> {
         .iter()
         .find(|o| o.mode.to_string() == mode)
         .expect("mode among the outcomes");
-    let solution = outcome.result.as_ref().expect("solved");
+    let solution = outcome.result.solution().expect("solved");
     solution
         .competitors
         .iter()
@@ -94,7 +94,7 @@ fn competitors(p: &Plan, mode: &str) -> Vec<String> {
 fn solved(p: &Plan) -> Vec<(String, f64)> {
     p.outcomes
         .iter()
-        .filter_map(|o| o.result.as_ref().ok().map(|s| (o.mode.to_string(), s.psi)))
+        .filter_map(|o| o.result.solution().map(|s| (o.mode.to_string(), s.psi)))
         .collect()
 }
 
@@ -197,7 +197,7 @@ fn cube_successful_candidates_match_the_table() {
             .find(|o| o.mode.to_string() == mode)
             .expect("candidate");
         assert_eq!(
-            o.result.as_ref().err().map(|r| r.reason()),
+            o.result.rejection().map(|r| r.reason()),
             Some("f_indistinguishable")
         );
     }
@@ -492,7 +492,7 @@ fn an_impossible_goal_is_no_feasible_mode() {
     assert!(
         p.outcomes
             .iter()
-            .all(|o| o.result.as_ref().err().map(|r| r.reason()) == Some("goal_inconsistent"))
+            .all(|o| o.result.rejection().map(|r| r.reason()) == Some("goal_inconsistent"))
     );
 }
 

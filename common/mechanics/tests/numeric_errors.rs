@@ -82,7 +82,7 @@ fn assert_solved_outcomes_are_finite(scene: &Scene, settings: &PlannerSettings, 
     match plan(scene, settings) {
         Ok(p) => {
             for o in &p.outcomes {
-                if let Ok(s) = &o.result {
+                if let Some(s) = o.result.solution() {
                     assert_eq!(s.first_non_finite(), None, "{what}: {} solved", o.mode);
                 }
             }
@@ -139,7 +139,7 @@ fn hostile_numbers_never_give_a_solved_mode_with_a_non_finite_number() {
     let sff = "sff".parse().expect("letters");
     if let Ok(p) = stamp_mode(&scene, &sff, &PlannerSettings::default()) {
         for o in &p.outcomes {
-            if let Ok(s) = &o.result {
+            if let Some(s) = o.result.solution() {
                 assert_eq!(s.first_non_finite(), None);
             }
         }

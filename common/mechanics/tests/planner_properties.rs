@@ -18,6 +18,7 @@ use std::panic::{AssertUnwindSafe, catch_unwind};
 use common::CUBE;
 use nalgebra::{DMatrix, DVector, Matrix3, Rotation2, RowVector6, Vector2, Vector3};
 use proptest::prelude::*;
+use sg_mechanics::Stamped;
 use sg_mechanics::feasibility::is_crashing;
 use sg_mechanics::hfvc::{Hfvc, solve_hfvc};
 use sg_mechanics::scene::{ContactFile, GoalFile, PoseFile};
@@ -851,7 +852,7 @@ fn check_setting(case: &Case<'_>, s: &Setting) -> Result<(), TestCaseError> {
     );
     for outcome in &plan.outcomes {
         match &outcome.result {
-            Ok(sol) => {
+            Stamped::Solved(sol) => {
                 check_solution_shape(case, s, &plan, outcome, sol)?;
                 check_force_in_goal_cone(case, s, &plan, outcome, sol)?;
                 check_not_crashing(case, s, outcome, &sol.hfvc)?;
@@ -860,7 +861,7 @@ fn check_setting(case: &Case<'_>, s: &Setting) -> Result<(), TestCaseError> {
                     check_competitors(case, s, &plan, outcome, sol)?;
                 }
             }
-            Err(rejection) => {
+            Stamped::Rejected(rejection) => {
                 check_rejection(case, s, outcome, *rejection)?;
             }
         }
@@ -870,7 +871,7 @@ fn check_setting(case: &Case<'_>, s: &Setting) -> Result<(), TestCaseError> {
         .outcomes
         .iter()
         .enumerate()
-        .filter_map(|(i, o)| o.result.as_ref().ok().map(|sol| (i, sol.psi)))
+        .filter_map(|(i, o)| o.result.solution().map(|sol| (i, sol.psi)))
         .collect();
     prop_assert_eq!(
         plan.status,

@@ -34,7 +34,7 @@
 //!     .signal_handling_mode(SignalHandlingMode::Disabled)
 //!     .create::<ipc::Service>()?;
 //! // Same function on both ends, so publisher and subscriber agree on the QoS.
-//! let service = qos::open_plan_action(&node)?;
+//! let service = qos::open::<HfvcAction, _>(&node)?;
 //! let subscriber = service.subscriber_builder().create()?;
 //! // Servo path: poll until empty, keep the newest, validate before use.
 //! let mut newest: Option<HfvcAction> = None;

@@ -36,7 +36,7 @@ pub const SUBSCRIBER_MAX_BORROWED_SAMPLES: usize = 2;
 
 /// The iceoryx2 publish-subscribe service builder of payload `T` (no user header).
 pub type TopicBuilder<T, S> = Builder<T, (), S>;
-/// The port factory `open_<topic>` returns; create publishers and subscribers from it.
+/// The port factory [`open`] returns; create publishers and subscribers from it.
 pub type TopicPort<T, S> = PortFactory<S, T, ()>;
 
 /// A payload type bound to its service name and subscriber count.
@@ -108,51 +108,6 @@ pub fn latest_value<T: Topic, S: Service>(builder: TopicBuilder<T, S>) -> TopicB
         .max_subscribers(T::MAX_SUBSCRIBERS)
 }
 
-/// QoS of `sg/arm/state`.
-pub fn arm_state<S: Service>(b: TopicBuilder<ArmState, S>) -> TopicBuilder<ArmState, S> {
-    latest_value(b)
-}
-/// QoS of `sg/arm/ft`.
-pub fn arm_ft<S: Service>(b: TopicBuilder<FtSample, S>) -> TopicBuilder<FtSample, S> {
-    latest_value(b)
-}
-/// QoS of `sg/arm/command`.
-pub fn arm_command<S: Service>(b: TopicBuilder<ArmCommand, S>) -> TopicBuilder<ArmCommand, S> {
-    latest_value(b)
-}
-/// QoS of `sg/object/estimate`.
-pub fn object_estimate<S: Service>(
-    b: TopicBuilder<ObjectEstimate, S>,
-) -> TopicBuilder<ObjectEstimate, S> {
-    latest_value(b)
-}
-/// QoS of `sg/plan/action`.
-pub fn plan_action<S: Service>(b: TopicBuilder<HfvcAction, S>) -> TopicBuilder<HfvcAction, S> {
-    latest_value(b)
-}
-/// QoS of `sg/executor/status`.
-pub fn executor_status<S: Service>(
-    b: TopicBuilder<ExecutorStatus, S>,
-) -> TopicBuilder<ExecutorStatus, S> {
-    latest_value(b)
-}
-/// QoS of `sg/executor/request`.
-pub fn executor_request<S: Service>(
-    b: TopicBuilder<ExecutorRequest, S>,
-) -> TopicBuilder<ExecutorRequest, S> {
-    latest_value(b)
-}
-/// QoS of `sg/plan/status`.
-pub fn plan_status<S: Service>(
-    b: TopicBuilder<PlannerStatus, S>,
-) -> TopicBuilder<PlannerStatus, S> {
-    latest_value(b)
-}
-/// QoS of `sg/sim/truth`.
-pub fn sim_truth<S: Service>(b: TopicBuilder<SimTruth, S>) -> TopicBuilder<SimTruth, S> {
-    latest_value(b)
-}
-
 /// Why a topic could not be opened.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, thiserror::Error)]
 #[non_exhaustive]
@@ -189,57 +144,4 @@ pub fn open<T: Topic, S: Service>(node: &Node<S>) -> Result<TopicPort<T, S>, Ope
             service: T::SERVICE,
             source,
         })
-}
-
-/// Opens `sg/arm/state`.
-pub fn open_arm_state<S: Service>(
-    node: &Node<S>,
-) -> Result<TopicPort<ArmState, S>, OpenTopicError> {
-    open(node)
-}
-/// Opens `sg/arm/ft`.
-pub fn open_arm_ft<S: Service>(node: &Node<S>) -> Result<TopicPort<FtSample, S>, OpenTopicError> {
-    open(node)
-}
-/// Opens `sg/arm/command`.
-pub fn open_arm_command<S: Service>(
-    node: &Node<S>,
-) -> Result<TopicPort<ArmCommand, S>, OpenTopicError> {
-    open(node)
-}
-/// Opens `sg/object/estimate`.
-pub fn open_object_estimate<S: Service>(
-    node: &Node<S>,
-) -> Result<TopicPort<ObjectEstimate, S>, OpenTopicError> {
-    open(node)
-}
-/// Opens `sg/plan/action`.
-pub fn open_plan_action<S: Service>(
-    node: &Node<S>,
-) -> Result<TopicPort<HfvcAction, S>, OpenTopicError> {
-    open(node)
-}
-/// Opens `sg/executor/status`.
-pub fn open_executor_status<S: Service>(
-    node: &Node<S>,
-) -> Result<TopicPort<ExecutorStatus, S>, OpenTopicError> {
-    open(node)
-}
-/// Opens `sg/executor/request`.
-pub fn open_executor_request<S: Service>(
-    node: &Node<S>,
-) -> Result<TopicPort<ExecutorRequest, S>, OpenTopicError> {
-    open(node)
-}
-/// Opens `sg/sim/truth`.
-pub fn open_sim_truth<S: Service>(
-    node: &Node<S>,
-) -> Result<TopicPort<SimTruth, S>, OpenTopicError> {
-    open(node)
-}
-/// Opens `sg/plan/status`.
-pub fn open_plan_status<S: Service>(
-    node: &Node<S>,
-) -> Result<TopicPort<PlannerStatus, S>, OpenTopicError> {
-    open(node)
 }

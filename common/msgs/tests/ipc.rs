@@ -21,8 +21,8 @@ fn action_round_trip_over_ipc() {
     {
         let planner = common::node::<ipc::Service>(&iso);
         let executor = common::node::<ipc::Service>(&iso);
-        let pub_side = qos::open_plan_action(&planner).expect("planner opens");
-        let sub_side = qos::open_plan_action(&executor).expect("executor opens");
+        let pub_side = qos::open::<sg_msgs::HfvcAction, _>(&planner).expect("planner opens");
+        let sub_side = qos::open::<sg_msgs::HfvcAction, _>(&executor).expect("executor opens");
         let publisher = pub_side.publisher_builder().create().expect("publisher");
         let subscriber = sub_side.subscriber_builder().create().expect("subscriber");
 
@@ -42,7 +42,7 @@ fn action_round_trip_over_ipc() {
 fn slow_subscriber_sees_only_the_newest_sample() {
     let iso = Isolated::new("msgs");
     let node = common::node::<ipc::Service>(&iso);
-    let service = qos::open_plan_action(&node).expect("open");
+    let service = qos::open::<sg_msgs::HfvcAction, _>(&node).expect("open");
     let publisher = service.publisher_builder().create().expect("publisher");
     let subscriber = service.subscriber_builder().create().expect("subscriber");
 
@@ -70,7 +70,7 @@ fn slow_subscriber_sees_only_the_newest_sample() {
 fn late_subscriber_gets_the_newest_sample_from_history() {
     let iso = Isolated::new("msgs");
     let node = common::node::<ipc::Service>(&iso);
-    let service = qos::open_plan_action(&node).expect("open");
+    let service = qos::open::<sg_msgs::HfvcAction, _>(&node).expect("open");
     let publisher = service.publisher_builder().create().expect("publisher");
     let mut action = hfvc_action();
     for seq in 0..10u64 {
@@ -153,9 +153,9 @@ fn a_second_writer_is_refused() {
     let iso = Isolated::new("msgs");
     let driver = common::node::<ipc::Service>(&iso);
     let sim = common::node::<ipc::Service>(&iso);
-    let first = qos::open_arm_state(&driver).expect("open");
+    let first = qos::open::<sg_msgs::ArmState, _>(&driver).expect("open");
     let _publisher = first.publisher_builder().create().expect("first publisher");
-    let second = qos::open_arm_state(&sim).expect("open from a second node");
+    let second = qos::open::<sg_msgs::ArmState, _>(&sim).expect("open from a second node");
     assert!(second.publisher_builder().create().is_err());
 }
 
@@ -177,7 +177,7 @@ fn isolated_prefix_leaves_nothing_behind() {
     let iso = Isolated::new("msgs");
     {
         let node = common::node::<ipc::Service>(&iso);
-        let service = qos::open_executor_status(&node).expect("open");
+        let service = qos::open::<sg_msgs::ExecutorStatus, _>(&node).expect("open");
         let publisher = service.publisher_builder().create().expect("publisher");
         publisher
             .send_copy(common::executor_status())

@@ -40,22 +40,22 @@ impl Lockstep {
             "/../../config/sim-finger-block.toml"
         );
         let node = iso.context().create_node("lockstep_driver").expect("node");
-        let arm_pub = qos::open_arm_state(&node)
+        let arm_pub = qos::open::<sg_msgs::ArmState, _>(&node)
             .expect("open")
             .publisher_builder()
             .create()
             .expect("pub");
-        let ft_pub = qos::open_arm_ft(&node)
+        let ft_pub = qos::open::<sg_msgs::FtSample, _>(&node)
             .expect("open")
             .publisher_builder()
             .create()
             .expect("pub");
-        let action_pub = qos::open_plan_action(&node)
+        let action_pub = qos::open::<sg_msgs::HfvcAction, _>(&node)
             .expect("open")
             .publisher_builder()
             .create()
             .expect("pub");
-        let commands = qos::open_arm_command(&node)
+        let commands = qos::open::<sg_msgs::ArmCommand, _>(&node)
             .expect("open")
             .subscriber_builder()
             .create()

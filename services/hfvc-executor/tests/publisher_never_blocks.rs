@@ -53,14 +53,14 @@ fn a_stuck_subscriber_never_blocks_the_command_publisher() {
     {
         let executor = iso.context().create_node("executor").expect("node");
         let driver = iso.context().create_node("stuck_driver").expect("node");
-        let publisher = qos::open_arm_command(&executor)
+        let publisher = qos::open::<sg_msgs::ArmCommand, _>(&executor)
             .expect("open")
             .publisher_builder()
             .create()
             .expect("publisher");
 
         let alone = burst(&publisher, 1, 0, || {});
-        let subscriber = qos::open_arm_command(&driver)
+        let subscriber = qos::open::<sg_msgs::ArmCommand, _>(&driver)
             .expect("open")
             .subscriber_builder()
             .create()

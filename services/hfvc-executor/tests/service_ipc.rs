@@ -33,32 +33,32 @@ impl Peers {
     fn new(iso: &IsolatedPrefix) -> Self {
         let node = iso.context().create_node("test_peers").expect("node");
         Self {
-            arm: qos::open_arm_state(&node)
+            arm: qos::open::<sg_msgs::ArmState, _>(&node)
                 .expect("open")
                 .publisher_builder()
                 .create()
                 .expect("pub"),
-            ft: qos::open_arm_ft(&node)
+            ft: qos::open::<sg_msgs::FtSample, _>(&node)
                 .expect("open")
                 .publisher_builder()
                 .create()
                 .expect("pub"),
-            action: qos::open_plan_action(&node)
+            action: qos::open::<sg_msgs::HfvcAction, _>(&node)
                 .expect("open")
                 .publisher_builder()
                 .create()
                 .expect("pub"),
-            request: qos::open_executor_request(&node)
+            request: qos::open::<sg_msgs::ExecutorRequest, _>(&node)
                 .expect("open")
                 .publisher_builder()
                 .create()
                 .expect("pub"),
-            command: qos::open_arm_command(&node)
+            command: qos::open::<sg_msgs::ArmCommand, _>(&node)
                 .expect("open")
                 .subscriber_builder()
                 .create()
                 .expect("sub"),
-            status: qos::open_executor_status(&node)
+            status: qos::open::<sg_msgs::ExecutorStatus, _>(&node)
                 .expect("open")
                 .subscriber_builder()
                 .create()

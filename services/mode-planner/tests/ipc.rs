@@ -57,17 +57,17 @@ fn estimates_in_actions_and_status_out() {
         PlannerService::create(iso.context(), &setup, task, ServiceOptions::default())
             .expect("service");
     let node = iso.context().create_node("test").expect("node");
-    let estimate_pub = qos::open_object_estimate(&node)
+    let estimate_pub = qos::open::<sg_msgs::ObjectEstimate, _>(&node)
         .expect("topic")
         .publisher_builder()
         .create()
         .expect("publisher");
-    let action_sub = qos::open_plan_action(&node)
+    let action_sub = qos::open::<sg_msgs::HfvcAction, _>(&node)
         .expect("topic")
         .subscriber_builder()
         .create()
         .expect("subscriber");
-    let status_sub = qos::open_plan_status(&node)
+    let status_sub = qos::open::<sg_msgs::PlannerStatus, _>(&node)
         .expect("topic")
         .subscriber_builder()
         .create()
@@ -188,12 +188,12 @@ fn the_binary_plans_for_a_published_estimate_and_exits_cleanly_on_sigint() {
         "no ready line: {seen:?}"
     );
     let node = iso.context().create_node("test").expect("node");
-    let estimate_pub = qos::open_object_estimate(&node)
+    let estimate_pub = qos::open::<sg_msgs::ObjectEstimate, _>(&node)
         .expect("topic")
         .publisher_builder()
         .create()
         .expect("publisher");
-    let action_sub = qos::open_plan_action(&node)
+    let action_sub = qos::open::<sg_msgs::HfvcAction, _>(&node)
         .expect("topic")
         .subscriber_builder()
         .create()

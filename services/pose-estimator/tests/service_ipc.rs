@@ -57,17 +57,17 @@ fn states_and_an_action_in_estimates_out() {
     )
     .expect("service");
     let node = iso.context().create_node("test").expect("node");
-    let arm_pub = qos::open_arm_state(&node)
+    let arm_pub = qos::open::<sg_msgs::ArmState, _>(&node)
         .expect("topic")
         .publisher_builder()
         .create()
         .expect("publisher");
-    let action_pub = qos::open_plan_action(&node)
+    let action_pub = qos::open::<sg_msgs::HfvcAction, _>(&node)
         .expect("topic")
         .publisher_builder()
         .create()
         .expect("publisher");
-    let estimates = qos::open_object_estimate(&node)
+    let estimates = qos::open::<sg_msgs::ObjectEstimate, _>(&node)
         .expect("topic")
         .subscriber_builder()
         .create()
@@ -144,7 +144,7 @@ fn an_external_measurement_is_blended_in() {
     )
     .expect("service");
     let node = iso.context().create_node("test").expect("node");
-    let arm_pub = qos::open_arm_state(&node)
+    let arm_pub = qos::open::<sg_msgs::ArmState, _>(&node)
         .expect("topic")
         .publisher_builder()
         .create()

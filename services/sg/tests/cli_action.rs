@@ -49,7 +49,7 @@ fn the_planned_sff_action_arrives_with_its_characteristic_length() {
     std::thread::sleep(Duration::from_millis(300));
     let received = {
         let node = iso.context().create_node("test_executor").expect("node");
-        let service = qos::open_plan_action(&node).expect("open");
+        let service = qos::open::<sg_msgs::HfvcAction, _>(&node).expect("open");
         let subscriber = service.subscriber_builder().create().expect("subscriber");
         wait_for(Duration::from_secs(10), || {
             subscriber.receive().expect("receive").map(|s| *s.payload())
@@ -83,7 +83,7 @@ fn the_planned_sff_action_arrives_with_its_characteristic_length() {
 fn an_arm_request_reaches_a_subscriber() {
     let iso = IsolatedPrefix::new("arm");
     let node = iso.context().create_node("test_executor").expect("node");
-    let service = qos::open_executor_request(&node).expect("open");
+    let service = qos::open::<sg_msgs::ExecutorRequest, _>(&node).expect("open");
     let subscriber = service.subscriber_builder().create().expect("subscriber");
     let before = sg_ipc::monotonic_now_ns();
     // A sample lives in its publisher's memory: read it while `sg executor arm` lingers.

@@ -621,12 +621,12 @@ fn until_done_ends_when_the_planner_reports_done_and_writes_the_summary() {
 
     // The test plays the planner's and the executor's status topics.
     let node = iso.context().create_node("test_planner").expect("node");
-    let plan_pub = qos::open_plan_status(&node)
+    let plan_pub = qos::open::<sg_msgs::PlannerStatus, _>(&node)
         .expect("plan status")
         .publisher_builder()
         .create()
         .expect("publisher");
-    let exec_pub = qos::open_executor_status(&node)
+    let exec_pub = qos::open::<sg_msgs::ExecutorStatus, _>(&node)
         .expect("executor status")
         .publisher_builder()
         .create()

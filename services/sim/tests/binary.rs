@@ -36,12 +36,12 @@ fn drive(iso: &IsolatedPrefix, mut child: Child) -> String {
     let plane = TaskPlane::from_axes([0.5, 0.0, 0.02], [1.0, 0.0, 0.0], [0.0, 0.0, 1.0])
         .expect("the setup's plane");
     let node = iso.context().create_node("test-executor").expect("node");
-    let states = qos::open_arm_state(&node)
+    let states = qos::open::<sg_msgs::ArmState, _>(&node)
         .expect("open")
         .subscriber_builder()
         .create()
         .expect("subscriber");
-    let commands = qos::open_arm_command(&node)
+    let commands = qos::open::<sg_msgs::ArmCommand, _>(&node)
         .expect("open")
         .publisher_builder()
         .create()

@@ -40,22 +40,22 @@ impl Executor {
     fn new(iso: &IsolatedPrefix, plane: TaskPlane) -> Self {
         let node = iso.context().create_node("test-executor").expect("node");
         Self {
-            states: qos::open_arm_state(&node)
+            states: qos::open::<sg_msgs::ArmState, _>(&node)
                 .expect("open")
                 .subscriber_builder()
                 .create()
                 .expect("subscriber"),
-            ft: qos::open_arm_ft(&node)
+            ft: qos::open::<sg_msgs::FtSample, _>(&node)
                 .expect("open")
                 .subscriber_builder()
                 .create()
                 .expect("subscriber"),
-            truth: qos::open_sim_truth(&node)
+            truth: qos::open::<sg_msgs::SimTruth, _>(&node)
                 .expect("open")
                 .subscriber_builder()
                 .create()
                 .expect("subscriber"),
-            commands: qos::open_arm_command(&node)
+            commands: qos::open::<sg_msgs::ArmCommand, _>(&node)
                 .expect("open")
                 .publisher_builder()
                 .create()

@@ -9,6 +9,7 @@
 //! layer ([`super::gnomonic`]). The SVG layer ([`super::svg`]) only lays this out in pixels.
 
 use nalgebra::{Vector2, Vector3};
+use sg_mechanics::Stamped;
 use sg_mechanics::{
     Cone3, ConeError, ContactJacobians, Mode, PlanError, PlanStatus, PlannerSettings, Scene, plan,
     stamp_mode,
@@ -303,7 +304,7 @@ impl ConePicture {
             Some(_) => planned.outcomes.first(),
             None => planned.selected.and_then(|i| planned.outcomes.get(i)),
         };
-        let solution = outcome.and_then(|o| o.result.as_ref().ok());
+        let solution = outcome.and_then(|o| o.result.solution());
         // Without a goal `--mode` has no outcome, but its cone is still highlighted.
         let highlighted = match mode {
             Some(m) => planned.modes.modes.iter().position(|a| &a.mode == m),
@@ -375,23 +376,25 @@ impl ConePicture {
                 None => format!("no goal: the cones and {} candidate modes", modes.len()),
             },
             (Some(m), Some(o), _) => match &o.result {
-                Ok(s) => format!(
+                Stamped::Solved(s) => format!(
                     "WrenchStamping of {m}: Φ_g {}, Φ_c {}, Ψ {}",
                     fmt4(s.phi_g),
                     fmt4(s.phi_c),
                     fmt4(s.psi)
                 ),
-                Err(why) => format!("WrenchStamping of {m}: rejected ({})", why.reason()),
+                Stamped::Rejected(why) => {
+                    format!("WrenchStamping of {m}: rejected ({})", why.reason())
+                }
             },
             (None, Some(o), _) => match &o.result {
-                Ok(s) => format!(
+                Stamped::Solved(s) => format!(
                     "Algorithm 1 selects {}: Φ_g {}, Φ_c {}, Ψ {}",
                     o.mode,
                     fmt4(s.phi_g),
                     fmt4(s.phi_c),
                     fmt4(s.psi)
                 ),
-                Err(why) => format!("Algorithm 1: {} ({})", o.mode, why.reason()),
+                Stamped::Rejected(why) => format!("Algorithm 1: {} ({})", o.mode, why.reason()),
             },
             (_, None, _) => "Algorithm 1: no feasible mode for the goal".to_owned(),
         };

@@ -545,7 +545,7 @@ fn the_topics_are_read_once_the_set_is_ready_and_the_task_end_ends_the_run() {
     sup.check_end().expect("no status yet");
 
     let node = iso.context().create_node("test_planner").expect("node");
-    let publisher = qos::open_plan_status(&node)
+    let publisher = qos::open::<sg_msgs::PlannerStatus, _>(&node)
         .expect("plan status")
         .publisher_builder()
         .create()
