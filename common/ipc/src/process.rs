@@ -1,13 +1,43 @@
-//! What every service binary does around its service: the `--iceoryx2-prefix` flag
-//! ([`IpcFlags`]), the start sequence ([`IpcFlags::start`]: context, dead-node cleanup, the
+//! What every service binary does around its service: the flags they share ([`ServiceFlags`]:
+//! `--setup` and the iceoryx2 flags [`IpcFlags`]; [`TaskFlag`] for the two that read a task),
+//! the start sequence ([`IpcFlags::start`]: context, dead-node cleanup, the
 //! shutdown flag) and the exit ([`exit_code`]: the error and its sources on one stderr line).
 
 use std::error::Error;
+use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 use crate::{CleanupReport, IpcContext, IpcError, Shutdown};
 
-/// The iceoryx2 flags of a service binary (`#[command(flatten)]` it into the `Cli`).
+/// The flags every service binary shares (`#[command(flatten)]` it into the `Cli`): which
+/// robot setup it runs, and where its process set is.
+#[derive(Debug, Clone, PartialEq, Eq, clap::Args)]
+pub struct ServiceFlags {
+    /// Robot setup file (`config/<setup>.toml`): rates, limits, the task and world files, the
+    /// iceoryx2 prefix.
+    #[arg(long, value_name = "SETUP.toml")]
+    pub setup: PathBuf,
+    /// `--iceoryx2-prefix`, `--supervisor-pid`.
+    #[command(flatten)]
+    pub ipc: IpcFlags,
+}
+
+/// The task flag of the services that read a task (the pose estimator, the mode planner).
+#[derive(Debug, Clone, Default, PartialEq, Eq, clap::Args)]
+pub struct TaskFlag {
+    /// Task file (`config/tasks/*.toml`; default: the setup's `process.task_file`).
+    #[arg(long, value_name = "TASK.toml")]
+    pub task: Option<PathBuf>,
+}
+
+impl TaskFlag {
+    /// The task file: the flag's, else `setup_task` (the setup's `process.task_file`).
+    pub fn or<'a>(&'a self, setup_task: &'a Path) -> &'a Path {
+        self.task.as_deref().unwrap_or(setup_task)
+    }
+}
+
+/// The iceoryx2 flags of a service binary (part of [`ServiceFlags`]).
 #[derive(Debug, Clone, Default, PartialEq, Eq, clap::Args)]
 pub struct IpcFlags {
     /// iceoryx2 `global.prefix` (default: $SG_IOX2_PREFIX, then the setup's

@@ -1,9 +1,7 @@
 //! The `sg-arm-driver` command line: load the setup, set up iceoryx2, start and run the driver.
 
-use std::path::PathBuf;
-
 use clap::Parser;
-use sg_ipc::IpcFlags;
+use sg_ipc::ServiceFlags;
 
 use crate::service::{DriverService, RunSummary};
 
@@ -11,13 +9,10 @@ use crate::service::{DriverService, RunSummary};
 #[derive(Debug, Clone, Parser)]
 #[command(name = "sg-arm-driver", version, about)]
 pub struct Cli {
-    /// Robot setup file with `process.driver = "ur5e"` and its `[ur_rtde]` and `[ft_sensor]`
-    /// sections (e.g. `config/ur5e-mini40.toml`).
-    #[arg(long, value_name = "SETUP.toml")]
-    pub setup: PathBuf,
-    /// `--iceoryx2-prefix`.
+    /// `--setup` (with `process.driver = "ur5e"` and its `[ur_rtde]` and `[ft_sensor]`
+    /// sections, e.g. `config/ur5e-mini40.toml`) and the iceoryx2 flags.
     #[command(flatten)]
-    pub ipc: IpcFlags,
+    pub service: ServiceFlags,
     /// Connect to the controller and the sensor, print what they report (modes, TCP pose
     /// against the workspace box, sensor rate and wrench) and exit: no program is uploaded and
     /// nothing moves. Run it before the first `sg launch` on a robot.
@@ -31,7 +26,7 @@ pub struct Cli {
 ///
 /// A bad setup or a connection that fails.
 pub fn probe(cli: &Cli) -> Result<String, Box<dyn std::error::Error>> {
-    let setup = sg_config::load_robot_setup(&cli.setup)?;
+    let setup = sg_config::load_robot_setup(&cli.service.setup)?;
     Ok(crate::probe::probe(&setup)?.to_string())
 }
 
@@ -41,8 +36,11 @@ pub fn probe(cli: &Cli) -> Result<String, Box<dyn std::error::Error>> {
 ///
 /// A bad setup, a connection that fails, a lost link; the message names what and where.
 pub fn run(cli: &Cli) -> Result<RunSummary, Box<dyn std::error::Error>> {
-    let setup = sg_config::load_robot_setup(&cli.setup)?;
-    let started = cli.ipc.start(setup.process.iceoryx2_prefix.as_deref())?;
+    let setup = sg_config::load_robot_setup(&cli.service.setup)?;
+    let started = cli
+        .service
+        .ipc
+        .start(setup.process.iceoryx2_prefix.as_deref())?;
     let service = DriverService::start(&started.context, &setup)?;
     let ur = setup.ur_rtde.as_ref();
     sg_ipc::say!(

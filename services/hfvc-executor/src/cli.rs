@@ -1,10 +1,9 @@
 //! The command line of the `sg-hfvc-executor` binary (parsed here so tests can check it).
 
-use std::path::PathBuf;
 use std::time::Duration;
 
 use clap::{Parser, ValueEnum};
-use sg_ipc::IpcFlags;
+use sg_ipc::ServiceFlags;
 
 use crate::service::{ClockSource, ServiceOptions};
 
@@ -12,12 +11,9 @@ use crate::service::{ClockSource, ServiceOptions};
 #[derive(Debug, Clone, PartialEq, Parser)]
 #[command(name = "sg-hfvc-executor", version, about)]
 pub struct Cli {
-    /// Robot setup file (`config/<setup>.toml`).
-    #[arg(long, value_name = "SETUP.toml")]
-    pub setup: PathBuf,
-    /// `--iceoryx2-prefix`.
+    /// `--setup` and the iceoryx2 flags.
     #[command(flatten)]
-    pub ipc: IpcFlags,
+    pub service: ServiceFlags,
     /// Tick clock: CLOCK_MONOTONIC, or the newest ArmState's stamp (lockstep simulator).
     #[arg(long, value_enum, default_value_t = ClockArg::Monotonic)]
     pub clock: ClockArg,
@@ -108,7 +104,7 @@ mod tests {
         ])
         .expect("parses");
         let o = cli.service_options();
-        assert_eq!(cli.ipc.iceoryx2_prefix.as_deref(), Some("p_"));
+        assert_eq!(cli.service.ipc.iceoryx2_prefix.as_deref(), Some("p_"));
         assert_eq!(o.clock, ClockSource::Driver);
         assert!(o.arm_at_start && o.wait_for_action);
         assert!(o.poll_interval.is_zero());

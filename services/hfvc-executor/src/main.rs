@@ -14,8 +14,11 @@ fn main() -> ExitCode {
 
 fn run(cli: &Cli) -> Result<(), Box<dyn std::error::Error>> {
     sg_ipc::logging::init("sg-hfvc-executor");
-    let setup = sg_config::load_robot_setup(&cli.setup)?;
-    let started = cli.ipc.start(setup.process.iceoryx2_prefix.as_deref())?;
+    let setup = sg_config::load_robot_setup(&cli.service.setup)?;
+    let started = cli
+        .service
+        .ipc
+        .start(setup.process.iceoryx2_prefix.as_deref())?;
     let mut service = ExecutorService::create(&started.context, &setup, cli.service_options())?;
     sg_ipc::say!("sg-hfvc-executor: ready");
     let summary = service.run(&started.shutdown)?;

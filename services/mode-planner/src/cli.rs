@@ -1,10 +1,9 @@
 //! The command line of the `sg-mode-planner` binary (parsed here so tests can check it).
 
-use std::path::PathBuf;
 use std::time::Duration;
 
 use clap::Parser;
-use sg_ipc::IpcFlags;
+use sg_ipc::{ServiceFlags, TaskFlag};
 
 use crate::service::ServiceOptions;
 
@@ -12,15 +11,12 @@ use crate::service::ServiceOptions;
 #[derive(Debug, Clone, PartialEq, Eq, Parser)]
 #[command(name = "sg-mode-planner", version, about)]
 pub struct Cli {
-    /// Robot setup file (`config/<setup>.toml`): the action horizon, the prefix, the task.
-    #[arg(long, value_name = "SETUP.toml")]
-    pub setup: PathBuf,
-    /// Task file (default: the setup's `process.task_file`).
-    #[arg(long, value_name = "TASK.toml")]
-    pub task: Option<PathBuf>,
-    /// `--iceoryx2-prefix`.
+    /// `--setup` (the action horizon, the prefix, the task) and the iceoryx2 flags.
     #[command(flatten)]
-    pub ipc: IpcFlags,
+    pub service: ServiceFlags,
+    /// `--task`.
+    #[command(flatten)]
+    pub task: TaskFlag,
     /// Debug: sleep N ms in every cycle that plans (a slow planner; the servo must not notice).
     #[arg(long, value_name = "N", default_value_t = 0)]
     pub plan_delay_ms: u64,
@@ -52,7 +48,7 @@ mod tests {
     fn defaults_and_flags_parse() {
         let cli = Cli::try_parse_from(["sg-mode-planner", "--setup", "s.toml"]).expect("parses");
         assert_eq!(cli.service_options(), ServiceOptions::default());
-        assert_eq!(cli.task, None);
+        assert_eq!(cli.task.task, None);
         let cli = Cli::try_parse_from([
             "sg-mode-planner",
             "--setup",
@@ -66,8 +62,11 @@ mod tests {
             "--verbose",
         ])
         .expect("parses");
-        assert_eq!(cli.task.as_deref(), Some(std::path::Path::new("t.toml")));
-        assert_eq!(cli.ipc.iceoryx2_prefix.as_deref(), Some("p_"));
+        assert_eq!(
+            cli.task.task.as_deref(),
+            Some(std::path::Path::new("t.toml"))
+        );
+        assert_eq!(cli.service.ipc.iceoryx2_prefix.as_deref(), Some("p_"));
         let o = cli.service_options();
         assert_eq!(o.plan_delay, Duration::from_millis(200));
         assert!(o.verbose);

@@ -13,8 +13,8 @@ fn main() -> ExitCode {
 }
 
 fn run(cli: &Cli) -> Result<(), Box<dyn std::error::Error>> {
-    let setup = sg_config::load_robot_setup(&cli.setup)?;
-    let task_path = cli.task.as_ref().unwrap_or(&setup.process.task_file);
+    let setup = sg_config::load_robot_setup(&cli.service.setup)?;
+    let task_path = cli.task.or(&setup.process.task_file);
     let task = sg_task::load_task(task_path)?;
     let horizon_s = setup.timeouts.action_valid_for_s;
     for stage in task
@@ -29,7 +29,10 @@ fn run(cli: &Cli) -> Result<(), Box<dyn std::error::Error>> {
             stage.replan_period_s
         );
     }
-    let started = cli.ipc.start(setup.process.iceoryx2_prefix.as_deref())?;
+    let started = cli
+        .service
+        .ipc
+        .start(setup.process.iceoryx2_prefix.as_deref())?;
     let mut service =
         PlannerService::create(&started.context, &setup, task, cli.service_options())?;
     sg_ipc::say!(

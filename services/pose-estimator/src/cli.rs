@@ -1,10 +1,9 @@
 //! The command line of the `sg-pose-estimator` binary (parsed here so tests can check it).
 
-use std::path::PathBuf;
 use std::time::Duration;
 
 use clap::{Parser, ValueEnum};
-use sg_ipc::IpcFlags;
+use sg_ipc::{ServiceFlags, TaskFlag};
 
 use crate::fusion::DEFAULT_BLEND_GAIN;
 use crate::kinematics::Priority;
@@ -15,15 +14,12 @@ use crate::service::ServiceOptions;
 #[derive(Debug, Clone, PartialEq, Parser)]
 #[command(name = "sg-pose-estimator", version, about)]
 pub struct Cli {
-    /// Robot setup file (`config/<setup>.toml`): the task plane, the default task and prefix.
-    #[arg(long, value_name = "SETUP.toml")]
-    pub setup: PathBuf,
-    /// Task file (`config/tasks/*.toml`; default: the setup's `process.task_file`).
-    #[arg(long, value_name = "TASK.toml")]
-    pub task: Option<PathBuf>,
-    /// `--iceoryx2-prefix`.
+    /// `--setup` (the task plane, the default task and prefix) and the iceoryx2 flags.
     #[command(flatten)]
-    pub ipc: IpcFlags,
+    pub service: ServiceFlags,
+    /// `--task`.
+    #[command(flatten)]
+    pub task: TaskFlag,
     /// Fuse external object pose measurements (`ObjectEstimate` payloads) from this topic,
     /// e.g. `sg/object/measurement` (default: off).
     #[arg(long, value_name = "NAME")]
@@ -73,12 +69,13 @@ impl Cli {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use std::path::PathBuf;
 
     #[test]
     fn defaults_and_flags_parse() {
         let cli = Cli::try_parse_from(["sg-pose-estimator", "--setup", "s.toml"]).expect("parses");
         assert_eq!(cli.service_options(), ServiceOptions::default());
-        assert!(cli.task.is_none() && cli.measurement_topic.is_none());
+        assert!(cli.task.task.is_none() && cli.measurement_topic.is_none());
         assert_eq!(cli.priority, PriorityArg::EnvironmentFirst);
         let cli = Cli::try_parse_from([
             "sg-pose-estimator",
@@ -99,8 +96,8 @@ mod tests {
         ])
         .expect("parses");
         let o = cli.service_options();
-        assert_eq!(cli.task, Some(PathBuf::from("t.toml")));
-        assert_eq!(cli.ipc.iceoryx2_prefix.as_deref(), Some("p_"));
+        assert_eq!(cli.task.task, Some(PathBuf::from("t.toml")));
+        assert_eq!(cli.service.ipc.iceoryx2_prefix.as_deref(), Some("p_"));
         assert_eq!(
             o.measurement_topic.as_deref(),
             Some("sg/object/measurement")

@@ -18,8 +18,8 @@ fn main() -> ExitCode {
 
 fn run(cli: &Cli) -> Result<(), Box<dyn std::error::Error>> {
     sg_ipc::logging::init("sg-pose-estimator");
-    let setup = sg_config::load_robot_setup(&cli.setup)?;
-    let task_path = cli.task.clone().unwrap_or(setup.process.task_file.clone());
+    let setup = sg_config::load_robot_setup(&cli.service.setup)?;
+    let task_path = cli.task.or(&setup.process.task_file).to_path_buf();
     let task = sg_task::load_task(&task_path)?;
     let plane = TaskPlane::from_axes(
         setup.task_plane.origin_in_base_m,
@@ -33,7 +33,10 @@ fn run(cli: &Cli) -> Result<(), Box<dyn std::error::Error>> {
     };
     let fusion = cli.measurement_topic.is_some();
     let estimator = Estimator::new(TaskModel::new(task), plane, settings, fusion)?;
-    let started = cli.ipc.start(setup.process.iceoryx2_prefix.as_deref())?;
+    let started = cli
+        .service
+        .ipc
+        .start(setup.process.iceoryx2_prefix.as_deref())?;
     let mut service = EstimatorService::create(&started.context, estimator, cli.service_options())?;
     sg_ipc::say!("sg-pose-estimator: ready");
     let counters = service.run(&started.shutdown)?;

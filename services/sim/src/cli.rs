@@ -4,7 +4,7 @@ use std::path::PathBuf;
 
 use clap::Parser;
 use sg_config::{ConfigError, RobotSetup, SimWorld};
-use sg_ipc::{IpcError, IpcFlags};
+use sg_ipc::{IpcError, ServiceFlags};
 
 use crate::service::{Pacing, RunSummary, ServiceError, SimConfig, SimService};
 
@@ -15,9 +15,10 @@ const STEP_TOLERANCE_S: f64 = 1e-9;
 #[derive(Debug, Clone, Parser)]
 #[command(name = "sg-sim", version, about)]
 pub struct Cli {
-    /// Robot setup file (its `process.world_file` is the world unless `--world` is given).
-    #[arg(long, value_name = "SETUP.toml")]
-    pub setup: PathBuf,
+    /// `--setup` (its `process.world_file` is the world unless `--world` is given) and the
+    /// iceoryx2 flags.
+    #[command(flatten)]
+    pub service: ServiceFlags,
     /// World file overriding the setup's; its time step must be the setup's servo period.
     #[arg(long, value_name = "WORLD.toml")]
     pub world: Option<PathBuf>,
@@ -27,9 +28,6 @@ pub struct Cli {
     /// One tick per time step of wall-clock time (overrides the world's mode).
     #[arg(long)]
     pub realtime: bool,
-    /// `--iceoryx2-prefix`.
-    #[command(flatten)]
-    pub ipc: IpcFlags,
     /// Write one JSON line per tick to this file (no wall-clock stamps).
     #[arg(long, value_name = "PATH")]
     pub trace: Option<PathBuf>,
@@ -71,7 +69,7 @@ pub enum CliError {
 /// [`CliError::Config`], [`CliError::NoWorld`], [`CliError::StepMismatch`],
 /// [`CliError::Service`] for a bad task plane.
 pub fn load(cli: &Cli) -> Result<(RobotSetup, SimConfig), CliError> {
-    let setup = sg_config::load_robot_setup(&cli.setup)?;
+    let setup = sg_config::load_robot_setup(&cli.service.setup)?;
     let world: SimWorld = match &cli.world {
         Some(path) => {
             let world = sg_config::load_sim_world(path)?;
@@ -103,7 +101,10 @@ pub fn load(cli: &Cli) -> Result<(RobotSetup, SimConfig), CliError> {
 /// Any [`CliError`]; the trace is flushed whenever the service got as far as running.
 pub fn run(cli: &Cli) -> Result<RunSummary, CliError> {
     let (setup, config) = load(cli)?;
-    let started = cli.ipc.start(setup.process.iceoryx2_prefix.as_deref())?;
+    let started = cli
+        .service
+        .ipc
+        .start(setup.process.iceoryx2_prefix.as_deref())?;
     let cleanup = started.cleanup;
     if cleanup.removed > 0 || cleanup.failed > 0 {
         sg_ipc::say!(
