@@ -25,13 +25,7 @@ use crate::margin::{MarginError, PhiGVariant, SigmaKind, phi_g};
 use crate::mode::Mode;
 use crate::params::{Body, Parameter, ParameterError, Quantity};
 use crate::scene::{Contact, Scene};
-
-/// Back-tracking tolerance of §10.2 step 4 (`1 − dot`, triple product), all vectors unit.
-const BACKTRACK_TOLERANCE: f64 = 1e-8;
-
-/// A traced bottleneck reproduces the computed Φ_g within this (rad, or the sine for the
-/// authors' variant): the check that picks E* among the rays passing the back-tracking tests.
-const TRACE_TOLERANCE: f64 = 1e-9;
+use crate::tolerances::Tolerances;
 
 /// Which gradient to ascend.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -300,7 +294,7 @@ fn bottleneck(
         hand_generators: rows.hand_generators,
     };
     if facet.is_some() {
-        b.inside = Some(back_track(&b, settings.phi_g)?);
+        b.inside = Some(back_track(&b, settings.phi_g, &settings.tolerances)?);
     }
     Ok(Some(b))
 }
@@ -308,19 +302,24 @@ fn bottleneck(
 /// §10.2 step 4: E* is a generator (environment first, then hand), or the intersection of a
 /// plane of two environment generators with a plane of two hand generators (first pairs).
 ///
-/// The spec's tests (`1 − dot`, the triple product, both below 1e-8) admit rays up to ~1e-4 rad
+/// The spec's tests (`1 − dot`, the triple product, both below [`Tolerances::backtrack`],
+/// 1e-8) admit rays up to ~1e-4 rad
 /// from E*; in a near-degenerate geometry more than one ray passes, and the first is not always
 /// E* (a generator 1.2e-4 rad from the true plane intersection, or the facet's own ray when
 /// Φ_g is ~1e-4: then the derivative is that of the wrong angle, or of a ray's angle with itself,
 /// NaN). So every ray passing the tests is a candidate, in the spec's order, and the first whose
-/// traced Φ_g reproduces the computed one (within [`TRACE_TOLERANCE`]) is E*; when none does,
+/// traced Φ_g reproduces the computed one (within [`Tolerances::bottleneck_trace`]) is E*; when none does,
 /// the closest. Where the spec's first choice reproduces Φ_g — every geometry away from such
 /// coincidences — this is the spec's choice.
-fn back_track(b: &Bottleneck, variant: PhiGVariant) -> Result<InsideRay, OptimizeError> {
+fn back_track(
+    b: &Bottleneck,
+    variant: PhiGVariant,
+    tolerances: &Tolerances,
+) -> Result<InsideRay, OptimizeError> {
     let mut candidates = Vec::new();
     for body in [Body::Env, Body::Hand] {
         for (index, g) in b.cone(body).generators().iter().enumerate() {
-            if 1.0 - b.e_star.dot(g) < BACKTRACK_TOLERANCE {
+            if 1.0 - b.e_star.dot(g) < tolerances.backtrack {
                 candidates.push(InsideRay::Vertex(ConeGenerator { body, index }));
             }
         }
@@ -330,7 +329,7 @@ fn back_track(b: &Bottleneck, variant: PhiGVariant) -> Result<InsideRay, Optimiz
         let mut out = Vec::new();
         for a in 0..gens.len() {
             for c in a + 1..gens.len() {
-                if gens[a].cross(&b.e_star).dot(&gens[c]).abs() < BACKTRACK_TOLERANCE {
+                if gens[a].cross(&b.e_star).dot(&gens[c]).abs() < tolerances.backtrack {
                     out.push([
                         ConeGenerator { body, index: a },
                         ConeGenerator { body, index: c },
@@ -355,7 +354,10 @@ fn back_track(b: &Bottleneck, variant: PhiGVariant) -> Result<InsideRay, Optimiz
         }
     }
     let mismatch = |inside: &InsideRay| (traced_phi(b, *inside, variant) - b.phi_g).abs();
-    if let Some(first) = candidates.iter().find(|c| mismatch(c) <= TRACE_TOLERANCE) {
+    if let Some(first) = candidates
+        .iter()
+        .find(|c| mismatch(c) <= tolerances.bottleneck_trace)
+    {
         return Ok(*first);
     }
     candidates

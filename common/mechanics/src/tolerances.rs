@@ -42,6 +42,13 @@ pub struct Tolerances {
     pub stamping_angle: f64,
     /// A 2-D cone whose unit generators' mean is shorter than this is not pointed (§8.3).
     pub pointed_mean: f64,
+    /// Algorithm 2's back-tracking of the bottleneck ray E* (§10.2 step 4): a unit ray is a
+    /// generator if `1 − dot <` this, or on a plane pair if the triple product is below it.
+    pub backtrack: f64,
+    /// Algorithm 2: a traced bottleneck reproduces the computed Φ_g within this (rad, or the
+    /// sine for the authors' variant): the check that picks E* among the rays passing the
+    /// back-tracking tests.
+    pub bottleneck_trace: f64,
     /// Algorithm 1, line 8: Ψ values closer than this are a tie, won by the mode that comes
     /// first in enumeration order.
     pub psi_tie: f64,
@@ -72,6 +79,8 @@ impl Tolerances {
         goal_consistency: 1e-7,
         stamping_angle: 1e-5,
         pointed_mean: 1e-4,
+        backtrack: 1e-8,
+        bottleneck_trace: 1e-9,
         psi_tie: 1e-9,
         lp_convergence: 1e-10,
         lp_equality_residual: 1e-9,

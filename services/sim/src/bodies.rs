@@ -74,8 +74,8 @@ pub struct Bodies {
     pub gravity_m_per_s2: f64,
 }
 
-/// Two segment endpoints closer than this are one corner (m).
-const SHARED_ENDPOINT_TOLERANCE_M: f64 = 1e-9;
+// Two segment endpoints closer than this are one corner (m): the contact geometry's.
+use sg_geometry::contact_pairs::SHARED_ENDPOINT_TOLERANCE_M;
 
 fn v(p: [f64; 2]) -> Vector2<f64> {
     Vector2::new(p[0], p[1])
