@@ -20,10 +20,7 @@ const EXPECTED: [&str; 10] = [
 ];
 
 fn scenes_dir() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("..")
-        .join("config")
-        .join("scenes")
+    sg_test_kit::config_path("scenes")
 }
 
 /// Every `*.json` file under `dir`, recursively, sorted.

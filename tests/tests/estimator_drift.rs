@@ -14,7 +14,7 @@ use sg_system_tests::{
     Proc, TempDir, binary, fixed_action, lockstep_executor, lockstep_sim, plan_file,
 };
 
-const SETUP: &str = "config/sim-finger-block.toml";
+const SETUP: &str = sg_test_kit::FIG7_SETUP;
 
 /// One lockstep run.
 struct Run {
@@ -210,7 +210,7 @@ fn sff_pivot_drift_against_truth() {
     let mut pivot = Run {
         scene: "config/scenes/finger_block_sff.json",
         world: "config/worlds/finger-block.toml",
-        task: "config/tasks/finger-block-pivot.toml",
+        task: sg_test_kit::FIG7_TASK,
         ticks: 1_100,
         priority: "environment-first",
     };

@@ -12,12 +12,10 @@
 use std::time::Duration;
 
 use sg_ipc::testing::IsolatedPrefix;
+use sg_system_tests::TempDir;
 use sg_system_tests::fault::{self, Fault, Kind, Outcome, Target, TraceLimits};
-use sg_system_tests::{TempDir, workspace};
 
 const CUBE: &str = "config/sim-cube-flip.toml";
-/// The real-time Fig. 7 pivot's setup (under `config/`).
-const PIVOT_SETUP: &str = "sim-finger-block.toml";
 
 /// One fault kind on one task.
 struct Case<'a> {
@@ -267,13 +265,10 @@ fn a_killed_launcher_takes_its_children_along_and_the_prefix_relaunches() {
 /// simulator's 2 ms loop, and with it the pivot; these tests judge the recovery from a fault,
 /// not the speed (`scripts/realtime-under-load.sh` runs the shipped setup).
 fn patient_pivot(dir: &TempDir) -> String {
-    let config = workspace().join("config");
-    let task = std::fs::read_to_string(config.join("tasks/finger-block-pivot.toml"))
-        .expect("the pivot task")
-        .replace("timeout_s = 10.0", "timeout_s = 60.0");
+    let task = sg_test_kit::FIG7_TASK_TOML.replace("timeout_s = 10.0", "timeout_s = 60.0");
     let task_path = dir.file("pivot-task.toml");
     std::fs::write(&task_path, task).expect("write the task");
-    let setup = std::fs::read_to_string(config.join(PIVOT_SETUP))
+    let setup = std::fs::read_to_string(sg_test_kit::fig7_setup_path())
         .expect("the pivot setup")
         .replace(
             "task_file = \"tasks/finger-block-pivot.toml\"",
@@ -283,8 +278,7 @@ fn patient_pivot(dir: &TempDir) -> String {
             "world_file = \"worlds/finger-block.toml\"",
             &format!(
                 "world_file = {:?}",
-                config
-                    .join("worlds/finger-block.toml")
+                sg_test_kit::config_path("worlds/finger-block.toml")
                     .display()
                     .to_string()
             ),

@@ -183,7 +183,7 @@ fn a_lockstep_task_is_reproducible_bit_for_bit() {
             &binary("sg"),
             &[
                 "launch",
-                "config/sim-finger-block.toml",
+                sg_test_kit::FIG7_SETUP,
                 "--lockstep",
                 "--until-done",
                 "--sim-trace",

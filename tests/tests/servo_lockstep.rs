@@ -13,7 +13,7 @@ use sg_system_tests::{
     TempDir, fixed_action, lockstep_executor, lockstep_sim, plan_file, workspace,
 };
 
-const SETUP: &str = "config/sim-finger-block.toml";
+const SETUP: &str = sg_test_kit::FIG7_SETUP;
 const WORLD_PIVOT: &str = "config/worlds/finger-block.toml";
 const WORLD_SLIDE: &str = "config/worlds/finger-block-slide.toml";
 const WORLD_SLIPPERY: &str = "config/worlds/finger-block-slippery.toml";

@@ -9,7 +9,7 @@ use sg_ipc::testing::IsolatedPrefix;
 use sg_msgs::{ArmCommand, CommandKind, SimTruth, qos};
 use sg_system_tests::{Proc, TempDir, fixed_action, lockstep_executor, lockstep_sim, plan_file};
 
-const SETUP: &str = "config/sim-finger-block.toml";
+const SETUP: &str = sg_test_kit::FIG7_SETUP;
 const SCENE_SFF: &str = "config/scenes/finger_block_sff.json";
 
 fn spawn_sim(prefix: &str) -> Proc {

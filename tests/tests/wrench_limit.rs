@@ -16,7 +16,7 @@ use serde_json::Value;
 use sg_ipc::testing::IsolatedPrefix;
 use sg_system_tests::{TempDir, fixed_action, lockstep_executor, lockstep_sim};
 
-const SETUP: &str = "config/sim-finger-block.toml";
+const SETUP: &str = sg_test_kit::FIG7_SETUP;
 /// The setup's `limits.max_force_in_tool_n`.
 const LIMIT_N: f64 = 40.0;
 

@@ -189,9 +189,7 @@ fn with_number(value: &toml::Value, path: &[String], x: f64) -> toml::Value {
 }
 
 fn shipped(dir: &str) -> Vec<PathBuf> {
-    let root = Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("../../config")
-        .join(dir);
+    let root = sg_test_kit::config_path(dir);
     let mut files: Vec<PathBuf> = std::fs::read_dir(&root)
         .expect("config dir")
         .map(|e| e.expect("entry").path())
@@ -227,7 +225,7 @@ const HOSTILE: [f64; 5] = [1e308, -1e308, 5e-324, f64::NAN, -1.0];
 #[test]
 fn hostile_numbers_in_every_shipped_file_give_errors_that_name_the_file() {
     let dir = scratch_dir("hostile_numbers");
-    let config = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../config");
+    let config = sg_test_kit::config_dir();
     // The setups refer to tasks/ and worlds/ next to them.
     for sub in ["tasks", "worlds"] {
         for file in shipped(sub) {

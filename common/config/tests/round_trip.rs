@@ -3,8 +3,6 @@
 
 mod common;
 
-use std::path::Path;
-
 use sg_config::{HandShape, RobotSetup, SimWorld, load_robot_setup, load_sim_world};
 
 fn round_trip_setup(setup: &RobotSetup) {
@@ -70,7 +68,7 @@ fn fixture_world_round_trips_with_both_hand_shapes() {
 
 #[test]
 fn shipped_files_round_trip() {
-    let config = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../config");
+    let config = sg_test_kit::config_dir();
     for name in ["sim-finger-block.toml", "sim-cube-flip.toml"] {
         round_trip_setup(&load_robot_setup(config.join(name)).expect("loads"));
     }

@@ -6,10 +6,7 @@
 use std::path::{Path, PathBuf};
 
 use sg_config::{ConfigFile, Driver, HandShape, load_any, load_robot_setup};
-
-fn config_dir() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../../config")
-}
+use sg_test_kit::config_dir;
 
 fn toml_files(dir: &Path, out: &mut Vec<PathBuf>) {
     let entries = std::fs::read_dir(dir).expect("read a config directory");
@@ -69,7 +66,7 @@ fn every_toml_file_under_config_parses_and_validates() {
 
 #[test]
 fn finger_block_setup_matches_the_paper_fig7_block() {
-    let setup = load_robot_setup(config_dir().join("sim-finger-block.toml")).expect("loads");
+    let setup = load_robot_setup(sg_test_kit::fig7_setup_path()).expect("loads");
     assert!(
         setup
             .process

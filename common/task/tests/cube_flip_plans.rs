@@ -15,11 +15,7 @@ const H: f64 = 0.02175;
 const TILT_MARGIN_RAD: f64 = 0.06;
 
 fn task() -> Task {
-    load_task(concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/../../config/tasks/cube-flip.toml"
-    ))
-    .expect("the shipped task loads")
+    load_task(sg_test_kit::config_path("tasks/cube-flip.toml")).expect("the shipped task loads")
 }
 
 /// The left bottom corner e2, the pivot.

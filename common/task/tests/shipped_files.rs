@@ -1,22 +1,19 @@
 //! The shipped task files load, describe the same bodies as the simulator worlds they run in,
 //! and rebuild the shipped scenes (`config/scenes/*.json`) from geometry alone.
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 use sg_geometry::{Pose2, Vector2};
 use sg_mechanics::{Scene, SceneFile};
 use sg_task::{Goal, Stage, Task, build_scene, check_world_matches_task, load_task};
-
-fn config() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../../config")
-}
+use sg_test_kit::config_dir;
 
 fn task(name: &str) -> Task {
-    load_task(config().join("tasks").join(name)).unwrap_or_else(|e| panic!("{name}: {e}"))
+    load_task(config_dir().join("tasks").join(name)).unwrap_or_else(|e| panic!("{name}: {e}"))
 }
 
 fn shipped_scene(name: &str) -> Scene {
-    let path = config().join("scenes").join(name);
+    let path = config_dir().join("scenes").join(name);
     let text = std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{name}: {e}"));
     Scene::from_json(&text).unwrap_or_else(|e| panic!("{name}: {e}"))
 }
@@ -95,7 +92,7 @@ fn pose(x: f64, y: f64) -> Pose2 {
 
 #[test]
 fn every_task_file_loads() {
-    let mut names: Vec<String> = std::fs::read_dir(config().join("tasks"))
+    let mut names: Vec<String> = std::fs::read_dir(config_dir().join("tasks"))
         .expect("config/tasks exists")
         .map(|e| e.expect("entry").file_name().to_string_lossy().into_owned())
         .filter(|n| n.ends_with(".toml"))
@@ -129,13 +126,13 @@ fn tasks_describe_the_bodies_of_their_worlds() {
         ("cube-flip.toml", "cube-palm.toml"),
     ] {
         let t = task(task_name);
-        let world_path = config().join("worlds").join(world);
+        let world_path = config_dir().join("worlds").join(world);
         let w = sg_config::load_sim_world(&world_path).unwrap_or_else(|e| panic!("{world}: {e}"));
         assert_eq!(t.object, w.object, "{task_name} vs {world}");
         assert_eq!(t.environment, w.environment, "{task_name} vs {world}");
         assert_eq!(t.friction, w.friction, "{task_name} vs {world}");
         assert_eq!(t.hand.shape, w.hand.shape, "{task_name} vs {world}");
-        let task_path = config().join("tasks").join(task_name);
+        let task_path = config_dir().join("tasks").join(task_name);
         check_world_matches_task(&t, &task_path, &w, &world_path).unwrap_or_else(|e| panic!("{e}"));
     }
 }
@@ -143,7 +140,7 @@ fn tasks_describe_the_bodies_of_their_worlds() {
 #[test]
 fn every_shipped_setup_names_a_task_and_world_that_match() {
     let mut checked = 0;
-    for entry in std::fs::read_dir(config()).expect("config/") {
+    for entry in std::fs::read_dir(config_dir()).expect("config/") {
         let path = entry.expect("entry").path();
         if path.extension().is_none_or(|e| e != "toml") {
             continue;
@@ -168,7 +165,7 @@ fn setups_point_at_the_task_files() {
         ("sim-finger-block-slide.toml", "finger-block-slide.toml"),
         ("sim-cube-flip.toml", "cube-flip.toml"),
     ] {
-        let s = sg_config::load_robot_setup(config().join(setup))
+        let s = sg_config::load_robot_setup(config_dir().join(setup))
             .unwrap_or_else(|e| panic!("{setup}: {e}"));
         assert!(
             s.process

@@ -6,13 +6,10 @@ use std::path::{Path, PathBuf};
 
 use sg_config::{HandShape, SimWorld, load_sim_world};
 use sg_task::{Task, TaskError, check_world_matches_task, load_task};
-
-fn config() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../../config")
-}
+use sg_test_kit::config_dir;
 
 fn cube_flip_text() -> String {
-    std::fs::read_to_string(config().join("tasks/cube-flip.toml")).expect("the shipped task")
+    std::fs::read_to_string(config_dir().join("tasks/cube-flip.toml")).expect("the shipped task")
 }
 
 /// `text` with `from` (which must occur) replaced by `to`.
@@ -185,12 +182,12 @@ fn parse_errors_echo_numbers_compactly() {
 }
 
 fn cube_world() -> (SimWorld, PathBuf) {
-    let path = config().join("worlds/cube-palm.toml");
+    let path = config_dir().join("worlds/cube-palm.toml");
     (load_sim_world(&path).expect("the shipped world"), path)
 }
 
 fn cube_task() -> (Task, PathBuf) {
-    let path = config().join("tasks/cube-flip.toml");
+    let path = config_dir().join("tasks/cube-flip.toml");
     (load_task(&path).expect("the shipped task"), path)
 }
 

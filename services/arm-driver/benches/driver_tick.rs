@@ -21,8 +21,7 @@ const RECIPE: u8 = 1;
 /// The limits of the shipped `config/ur5e-mini40.toml` (5 mm / 0.05 rad, its workspace box,
 /// 20 ms command timeout).
 fn limits() -> GateLimits {
-    let path =
-        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../config/ur5e-mini40.toml");
+    let path = sg_test_kit::config_path("ur5e-mini40.toml");
     GateLimits::of_setup(&sg_config::load_robot_setup(path).expect("the shipped setup loads"))
 }
 

@@ -44,17 +44,13 @@ struct Rig {
     next_seq: u64,
 }
 
-fn workspace() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../..")
-}
-
 /// The shipped `config/ur5e-mini40.toml` pointed at the emulators: loopback addresses and
 /// ports, no gravity compensation or bias (the emulated sensor reads a constant), an absolute
 /// task path.
 fn setup_text(rtde: &RtdeEmulator, netft: &NetFtEmulator, edits: &[(&str, &str)]) -> String {
-    let shipped = std::fs::read_to_string(workspace().join("config/ur5e-mini40.toml"))
+    let shipped = std::fs::read_to_string(sg_test_kit::config_path("ur5e-mini40.toml"))
         .expect("the shipped setup");
-    let task = workspace().join("config/tasks/finger-block-pivot.toml");
+    let task = sg_test_kit::fig7_task_path();
     let replace = |text: String, from: &str, to: &str| {
         assert!(text.contains(from), "the shipped setup has {from:?}");
         text.replace(from, to)

@@ -9,55 +9,30 @@
 //! - `tick/fault_hold`: a latched wrench-limit fault (the FT sample stays over the limit).
 
 use std::hint::black_box;
-use std::path::Path;
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use sg_config::RobotSetup;
-use sg_geometry::{Isometry3, Pose2, TaskPlane, ToolPose, Vector2};
+use sg_geometry::{Isometry3, Pose2, ToolPose, Vector2};
 use sg_hfvc_executor::{HfvcExecutor, TickInputs, TickOutput};
-use sg_msgs::{ArmState, DriverStatus, ExecutorState, FaultCode, FtSample, FtStatus, HfvcAction};
+use sg_msgs::{ActionStamp, ExecutorState, FaultCode, HfvcAction};
 
 /// Servo ticks per planner action (500 Hz / 50 Hz).
 const TICKS_PER_ACTION: u64 = 10;
 
 fn setup() -> RobotSetup {
-    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../config/sim-finger-block.toml");
-    sg_config::load_robot_setup(&path).expect("config/sim-finger-block.toml loads")
+    sg_test_kit::fig7_setup()
 }
 
-/// The `sg plan config/scenes/finger_block_sff.json` action: mode "sff", `n_af = 2`, L = 0.15.
+/// The `sg plan config/scenes/finger_block_sff.json` action: mode "sff", `n_af = 2`, L = 0.15,
+/// valid for the setup's horizon from stamp 0, planned from no estimate.
 fn sff_action(setup: &RobotSetup) -> HfvcAction {
-    let (mode, mode_len) = sg_msgs::mode::encode("mode", "sff").expect("valid mode");
-    HfvcAction {
-        seq: 0,
-        stamp_ns: 0,
-        based_on_estimate_seq: 0,
-        estimate_object_pose_in_plane: [0.0; 3],
-        estimate_hand_pose_in_plane: [0.0; 3],
-        valid_for_ns: (setup.timeouts.action_valid_for_s * 1e9) as u64,
-        psi: 0.26,
-        characteristic_length_m: 0.15,
-        r_a: [
-            [
-                0.4472135954999579,
-                0.8944271909999159,
-                -1.4651170415780917e-18,
-            ],
-            [6.206335383118182e-18, -1.4651170415780917e-18, 1.0],
-            [
-                -0.8944271909999159,
-                0.4472135954999579,
-                6.206335383118182e-18,
-            ],
-        ],
-        w_av: [0.011180339887498947, 0.0, 0.0],
-        eta_af: [-15.0, -2.197675562367138e-17, 0.0],
-        stage: 0,
-        mode,
-        mode_len,
-        n_af: 2,
-        n_av: 1,
-    }
+    sg_test_kit::hfvc_action(
+        &sg_test_kit::fig7_sff_control(),
+        &ActionStamp {
+            valid_for_ns: (setup.timeouts.action_valid_for_s * 1e9) as u64,
+            ..ActionStamp::default()
+        },
+    )
 }
 
 /// An armed executor fed fresh, consistent inputs: every tick advances the clock one servo
@@ -74,9 +49,7 @@ struct Rig {
 
 impl Rig {
     fn armed(setup: &RobotSetup, action: Option<HfvcAction>, force_n_in_tool: [f64; 3]) -> Self {
-        let p = &setup.task_plane;
-        let plane = TaskPlane::from_axes(p.origin_in_base_m, p.x_axis_in_base, p.y_axis_in_base)
-            .expect("valid plane");
+        let plane = sg_test_kit::task_plane(setup);
         // The finger on the block's top face, 10 cm up the plane, θ = 0.
         let hand = Pose2::new(0.0, Vector2::new(0.0, 0.1));
         let tool = ToolPose::from_isometry(&plane.lift(&hand, &Isometry3::identity()));
@@ -102,24 +75,9 @@ impl Rig {
             action.seq += 1;
             action.stamp_ns = self.now_ns;
         }
-        let arm = ArmState {
-            seq: self.seq,
-            stamp_ns: self.now_ns,
-            position_m_in_base: self.tool.position_m_in_base,
-            orientation_wxyz_in_base: self.tool.orientation_wxyz_in_base,
-            linear_velocity_m_s_in_base: [0.0; 3],
-            angular_velocity_rad_s_in_base: [0.0; 3],
-            status: DriverStatus::Running.as_u8(),
-            safety_mode: 0,
-        };
-        let ft = FtSample {
-            seq: self.seq,
-            stamp_ns: self.now_ns,
-            device_seq: self.seq,
-            force_n_in_tool: self.force_n_in_tool,
-            torque_n_m_in_tool: [0.0; 3],
-            status: FtStatus::Ok.as_u8(),
-        };
+        let arm = sg_test_kit::arm_state_at(&self.tool, self.seq, self.now_ns);
+        let mut ft = sg_test_kit::ft_sample(self.seq, self.now_ns);
+        ft.force_n_in_tool = self.force_n_in_tool;
         let inputs = TickInputs {
             arm,
             ft: Some(ft),

@@ -35,10 +35,7 @@ struct Lockstep {
 impl Lockstep {
     /// Starts the executor with `extra` flags and waits for "ready".
     fn start(iso: &IsolatedPrefix, extra: &[&str]) -> Self {
-        let setup_file = concat!(
-            env!("CARGO_MANIFEST_DIR"),
-            "/../../config/sim-finger-block.toml"
-        );
+        let setup_file = sg_test_kit::fig7_setup_path();
         let node = iso.context().create_node("lockstep_driver").expect("node");
         let arm_pub = qos::open::<sg_msgs::ArmState, _>(&node)
             .expect("open")
@@ -61,7 +58,9 @@ impl Lockstep {
             .create()
             .expect("sub");
         let mut child = Command::new(env!("CARGO_BIN_EXE_sg-hfvc-executor"))
-            .args(["--setup", setup_file, "--iceoryx2-prefix", iso.prefix()])
+            .arg("--setup")
+            .arg(&setup_file)
+            .args(["--iceoryx2-prefix", iso.prefix()])
             .args(["--clock", "driver", "--arm", "--poll-interval-us", "20"])
             .args(extra)
             .stderr(Stdio::piped())

@@ -322,18 +322,12 @@ impl Planner {
 mod tests {
     use super::*;
     use sg_mechanics::Scene;
-    use std::path::Path;
+    use sg_test_kit::config_path;
 
     const MS: u64 = 1_000_000;
 
-    fn config(path: &str) -> std::path::PathBuf {
-        Path::new(env!("CARGO_MANIFEST_DIR"))
-            .join("../../config")
-            .join(path)
-    }
-
     fn task(name: &str) -> Task {
-        match sg_task::load_task(config(&format!("tasks/{name}"))) {
+        match sg_task::load_task(config_path(format!("tasks/{name}"))) {
             Ok(t) => t,
             Err(e) => panic!("{e}"),
         }
@@ -371,7 +365,8 @@ mod tests {
         assert_eq!(cycle.event, StageEvent::Started { stage: 0 });
         let action = cycle.action.expect("an action");
         // What `sg plan config/scenes/finger_block_sff.json` selects.
-        let text = std::fs::read_to_string(config("scenes/finger_block_sff.json")).expect("read");
+        let text =
+            std::fs::read_to_string(config_path("scenes/finger_block_sff.json")).expect("read");
         let scene = Scene::from_json(&text).expect("scene");
         let p = plan(&scene, &PlannerSettings::default()).expect("plans");
         let (outcome, s) = p.selected_solution().expect("selected");

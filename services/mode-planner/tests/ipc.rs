@@ -3,7 +3,6 @@
 //! for a published estimate, exit 0 on SIGINT).
 
 use std::io::{BufRead, BufReader};
-use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
 use std::sync::mpsc;
 use std::time::{Duration, Instant};
@@ -14,12 +13,6 @@ use sg_mode_planner::{PlannerService, ServiceOptions};
 use sg_msgs::{HfvcAction, ObjectEstimate, PlanStatus, PlannerStatus, qos};
 
 const MS: u64 = 1_000_000;
-
-fn workspace(path: &str) -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("../..")
-        .join(path)
-}
 
 fn estimate(seq: u64, stamp_ms: u64, object: [f64; 3], hand: [f64; 3]) -> ObjectEstimate {
     ObjectEstimate {
@@ -50,8 +43,7 @@ fn newest<T: std::fmt::Debug + Copy + iceoryx2::prelude::ZeroCopySend>(
 #[test]
 fn estimates_in_actions_and_status_out() {
     let iso = IsolatedPrefix::new("mpipc");
-    let setup = sg_config::load_robot_setup(workspace("config/sim-finger-block.toml"))
-        .expect("setup loads");
+    let setup = sg_test_kit::fig7_setup();
     let task = sg_task::load_task(&setup.process.task_file).expect("task loads");
     let mut service =
         PlannerService::create(iso.context(), &setup, task, ServiceOptions::default())
@@ -174,7 +166,7 @@ fn the_binary_plans_for_a_published_estimate_and_exits_cleanly_on_sigint() {
     let iso = IsolatedPrefix::new("mpbin");
     let mut child = Command::new(env!("CARGO_BIN_EXE_sg-mode-planner"))
         .args(["--setup"])
-        .arg(workspace("config/sim-finger-block.toml"))
+        .arg(sg_test_kit::fig7_setup_path())
         .args(["--iceoryx2-prefix", iso.prefix(), "--plan-delay-ms", "20"])
         .stdin(Stdio::null())
         .stdout(Stdio::null())

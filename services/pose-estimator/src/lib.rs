@@ -34,25 +34,9 @@
 //! use sg_pose_estimator::{Estimator, EstimatorSettings, MotionRule};
 //!
 //! # fn main() -> Result<(), Box<dyn std::error::Error>> {
-//! let task = sg_task::Task::from_toml_str(r#"
-//!     kind = "task"
-//!     [object]
-//!     vertices_m = [[-0.05, -0.05], [0.05, -0.05], [0.05, 0.05], [-0.05, 0.05]]
-//!     initial_world_from_object = { x_m = 0.0, y_m = 0.05, theta_rad = 0.0 }
-//!     [[environment]]
-//!     start_in_world_m = [-0.5, 0.0]
-//!     end_in_world_m = [0.5, 0.0]
-//!     [friction]
-//!     mu_object_environment = 0.8
-//!     mu_object_hand = 1.0
-//!     [hand.shape]
-//!     type = "point_finger"
-//!     [[stages]]
-//!     name = "pivot"
-//!     goal = { object_angular_velocity_rad_s = 0.1 }
-//!     end = { object_rotated_rad = 0.35 }
-//!     timeout_s = 10.0
-//! "#)?;
+//! // The shipped Fig. 7 task (`config/tasks/finger-block-pivot.toml`): a 10 cm block resting
+//! // on a table, a point finger on its top face.
+//! let task = sg_task::Task::from_toml_str(sg_test_kit::FIG7_TASK_TOML)?;
 //! let plane = TaskPlane::identity();
 //! let mut estimator =
 //!     Estimator::new(TaskModel::new(task), plane, EstimatorSettings::default(), false)?;

@@ -7,7 +7,7 @@ use std::time::Duration;
 use sg_ipc::testing::IsolatedPrefix;
 use sg_system_tests::Proc;
 
-const SETUP: &str = "config/sim-finger-block.toml";
+const SETUP: &str = sg_test_kit::FIG7_SETUP;
 
 fn estimator_binary() -> &'static Path {
     Path::new(env!("CARGO_BIN_EXE_sg-pose-estimator"))
@@ -23,7 +23,7 @@ fn sigterm_exits_cleanly_with_a_summary() {
             "--setup",
             SETUP,
             "--task",
-            "config/tasks/finger-block-pivot.toml",
+            sg_test_kit::FIG7_TASK,
             "--iceoryx2-prefix",
             iso.prefix(),
         ],

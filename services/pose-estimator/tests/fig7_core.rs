@@ -4,9 +4,9 @@
 
 mod common;
 
-use common::{HALF, action, arm, at, block, block_task, object, plane};
+use common::{HALF, action, action_at, action_stamp, arm, at, block, block_task, object, plane};
 use sg_geometry::{Pose2, Vector2};
-use sg_msgs::ObjectEstimate;
+use sg_msgs::{ActionStamp, ObjectEstimate};
 use sg_pose_estimator::kinematics::Priority;
 use sg_pose_estimator::task_model::TaskModel;
 use sg_pose_estimator::{
@@ -277,11 +277,13 @@ fn pivot_hand(phi: f64) -> Pose2 {
 /// The action the planner would publish from estimate `e` of the pivoting block: mode "ff"
 /// (the lifted corner is no longer a contact), stamped with it.
 fn action_from(e: &ObjectEstimate, seq: u64) -> sg_msgs::HfvcAction {
-    let mut a = action(seq, "ff", e.seq, 0);
-    a.stamp_ns = e.stamp_ns;
-    a.estimate_object_pose_in_plane = e.object_pose_in_plane;
-    a.estimate_hand_pose_in_plane = e.hand_pose_in_plane;
-    a
+    let stamp = ActionStamp {
+        stamp_ns: e.stamp_ns,
+        estimate_object_pose_in_plane: e.object_pose_in_plane,
+        estimate_hand_pose_in_plane: e.hand_pose_in_plane,
+        ..action_stamp(seq, e.seq, 0)
+    };
+    action_at(seq, "ff", &stamp)
 }
 
 #[test]

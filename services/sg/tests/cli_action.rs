@@ -7,7 +7,7 @@ mod common;
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
-use common::{WORKSPACE, clean_stdout, sg};
+use common::{clean_stdout, sg, workspace};
 use sg_ipc::testing::IsolatedPrefix;
 use sg_msgs::{ExecutorRequest, HfvcAction, RequestKind, qos};
 
@@ -39,7 +39,7 @@ fn the_planned_sff_action_arrives_with_its_characteristic_length() {
         .arg(&plan_path)
         .args(["--valid-for-s", "5", "--stage", "2", "--duration-s", "20"])
         .args(["--iceoryx2-prefix", iso.prefix()])
-        .current_dir(WORKSPACE)
+        .current_dir(workspace())
         .stdout(Stdio::null())
         .stderr(Stdio::piped())
         .spawn()
@@ -89,7 +89,7 @@ fn an_arm_request_reaches_a_subscriber() {
     // A sample lives in its publisher's memory: read it while `sg executor arm` lingers.
     let mut child = Command::new(env!("CARGO_BIN_EXE_sg"))
         .args(["executor", "arm", "--iceoryx2-prefix", iso.prefix()])
-        .current_dir(WORKSPACE)
+        .current_dir(workspace())
         .stdout(Stdio::null())
         .spawn()
         .expect("spawn sg executor arm");

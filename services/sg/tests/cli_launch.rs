@@ -13,11 +13,11 @@ use std::sync::atomic::{AtomicU32, Ordering};
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
-use common::WORKSPACE;
+use common::workspace;
 use sg_ipc::testing::IsolatedPrefix;
 use sg_msgs::{ExecutorState, ExecutorStatus, PlanStatus, PlannerStatus, qos};
 
-const SETUP: &str = "config/sim-finger-block.toml";
+const SETUP: &str = sg_test_kit::FIG7_SETUP;
 const SIM: &str = "sg-sim";
 const ESTIMATOR: &str = "sg-pose-estimator";
 const EXECUTOR: &str = "sg-hfvc-executor";
@@ -183,7 +183,7 @@ impl Launch {
         let mut child = Command::new(env!("CARGO_BIN_EXE_sg"))
             .arg("launch")
             .args(args)
-            .current_dir(WORKSPACE)
+            .current_dir(workspace())
             .env_remove("SG_IOX2_PREFIX")
             .stdin(Stdio::null())
             .stdout(Stdio::piped())

@@ -9,7 +9,7 @@ use serde_json::Value;
 
 mod common;
 
-use common::{WORKSPACE, clean_stdout, sg};
+use common::{clean_stdout, sg, workspace};
 
 const PHI_TOLERANCE: f64 = 1e-6;
 
@@ -260,7 +260,7 @@ fn assert_modes_fails(path: &Path, needles: &[&str]) -> String {
 }
 
 fn cube_json() -> Value {
-    let text = std::fs::read_to_string(Path::new(WORKSPACE).join("config/scenes/cube_palm.json"))
+    let text = std::fs::read_to_string(workspace().join("config/scenes/cube_palm.json"))
         .expect("the cube scene is readable");
     serde_json::from_str(&text).expect("the cube scene is JSON")
 }

@@ -3,14 +3,14 @@
 //! the HFVC invariants, determinism across processes, `--repeat`, `--format table`, and the
 //! one-line error reports.
 
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::sync::atomic::{AtomicUsize, Ordering};
 
 use serde_json::Value;
 
 mod common;
 
-use common::{WORKSPACE, clean_stdout, sg};
+use common::{clean_stdout, sg, workspace};
 
 /// Tolerance on the paper's 6-decimal numbers.
 const PAPER_TOLERANCE: f64 = 1e-5;
@@ -645,7 +645,7 @@ fn missing_file_is_one_line_error() {
 
 #[test]
 fn zero_normal_is_one_line_error() {
-    let source = std::fs::read_to_string(Path::new(WORKSPACE).join(P1)).expect("P1 is readable");
+    let source = std::fs::read_to_string(workspace().join(P1)).expect("P1 is readable");
     let mut scene: Value = serde_json::from_str(&source).expect("P1 is JSON");
     scene["env_contacts"][0]["n"] = serde_json::json!([0.0, 0.0]);
     let file = TempFile(temp_path("zero_normal"));
@@ -659,7 +659,7 @@ fn zero_normal_is_one_line_error() {
 
 /// P1 with `edit` applied, written to a temp file.
 fn edited_p1(tag: &str, edit: impl FnOnce(&mut Value)) -> TempFile {
-    let source = std::fs::read_to_string(Path::new(WORKSPACE).join(P1)).expect("P1 is readable");
+    let source = std::fs::read_to_string(workspace().join(P1)).expect("P1 is readable");
     let mut scene: Value = serde_json::from_str(&source).expect("P1 is JSON");
     edit(&mut scene);
     let file = TempFile(temp_path(tag));
@@ -763,7 +763,7 @@ fn nulls_in(entry: &Value, path: &str, out: &mut Vec<String>) {
 
 #[test]
 fn no_ok_plan_of_a_mutated_scene_has_a_non_finite_number() {
-    let source = std::fs::read_to_string(Path::new(WORKSPACE).join(P1)).expect("P1 is readable");
+    let source = std::fs::read_to_string(workspace().join(P1)).expect("P1 is readable");
     let scene: Value = serde_json::from_str(&source).expect("P1 is JSON");
     // JSON pointers to every kind of number of the scene.
     let mut fields: Vec<String> = Vec::new();

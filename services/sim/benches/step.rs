@@ -10,7 +10,6 @@
 //!   [`FALL_TICKS`] steps (untimed).
 
 use std::hint::black_box;
-use std::path::Path;
 use std::time::{Duration, Instant};
 
 use criterion::{Criterion, criterion_group, criterion_main};
@@ -25,8 +24,8 @@ const PIVOT_TICKS: u32 = 500;
 const FALL_TICKS: u32 = 100;
 
 fn world() -> SimWorld {
-    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../config/worlds/finger-block.toml");
-    sg_config::load_sim_world(&path).expect("config/worlds/finger-block.toml loads")
+    sg_config::load_sim_world(sg_test_kit::config_path("worlds/finger-block.toml"))
+        .expect("config/worlds/finger-block.toml loads")
 }
 
 /// Times `iters` steps of `run` (given the step index within a run), restarting from `start`

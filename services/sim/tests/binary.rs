@@ -2,25 +2,21 @@
 //! `--max-ticks`, and two runs with the same commands write byte-identical traces.
 
 use std::io::Read;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};
 
-use sg_geometry::{Pose2, TaskPlane, Vector2};
+use sg_geometry::{Pose2, Vector2};
 use sg_ipc::testing::IsolatedPrefix;
 use sg_msgs::qos;
 use sg_sim::command::servo_command;
 
 const TICKS: u64 = 60;
 
-fn repo_config() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../config")
-}
-
 fn spawn(prefix: &str, trace: &Path) -> Child {
     Command::new(env!("CARGO_BIN_EXE_sg-sim"))
         .arg("--setup")
-        .arg(repo_config().join("sim-finger-block.toml"))
+        .arg(sg_test_kit::fig7_setup_path())
         .args(["--lockstep", "--iceoryx2-prefix", prefix, "--max-ticks"])
         .arg(TICKS.to_string())
         .arg("--trace")
@@ -33,8 +29,7 @@ fn spawn(prefix: &str, trace: &Path) -> Child {
 /// Plays the executor until the simulator exits: answers every state with a flange path that
 /// presses into the block and then drags it; returns the simulator's stderr.
 fn drive(iso: &IsolatedPrefix, mut child: Child) -> String {
-    let plane = TaskPlane::from_axes([0.5, 0.0, 0.02], [1.0, 0.0, 0.0], [0.0, 0.0, 1.0])
-        .expect("the setup's plane");
+    let plane = sg_test_kit::fig7_plane();
     let node = iso.context().create_node("test-executor").expect("node");
     let states = qos::open::<sg_msgs::ArmState, _>(&node)
         .expect("open")

@@ -14,11 +14,8 @@ use sg_rng::GaussianRng;
 use sg_sim::Simulator;
 
 fn world() -> sg_config::SimWorld {
-    let path = concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/../../config/worlds/cube-palm.toml"
-    );
-    sg_config::load_sim_world(path).expect("the cube-palm world")
+    sg_config::load_sim_world(sg_test_kit::config_path("worlds/cube-palm.toml"))
+        .expect("the cube-palm world")
 }
 
 /// What one episode did.

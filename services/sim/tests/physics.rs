@@ -2,7 +2,7 @@
 //! dragged (Coulomb sliding) and pivoted; determinism; malformed commands.
 
 use sg_config::{FtSensor, SimWorld};
-use sg_geometry::{Pose2, TaskPlane, Vector2, rotate};
+use sg_geometry::{Pose2, Vector2, rotate};
 use sg_msgs::{ContactBody, ModeLetter, SolverStatus};
 use sg_sim::command::{self, servo_command};
 use sg_sim::contact::TruthNaming;
@@ -271,8 +271,7 @@ fn equal_inputs_give_bit_identical_runs() {
 
 #[test]
 fn malformed_commands_never_move_the_flange() {
-    let plane = TaskPlane::from_axes([0.5, 0.0, 0.02], [1.0, 0.0, 0.0], [0.0, 0.0, 1.0])
-        .expect("the sim-finger-block plane");
+    let plane = sg_test_kit::fig7_plane();
     let mut sim = Simulator::new(&finger_block(Some(MASS_KG), 0.8)).expect("valid world");
     // First a valid command moving the flange left, so "holding" differs from "keep going".
     let valid = servo_command(&plane, &pose(-0.01, 0.12, 0.0), 1, 0, 1);

@@ -1,7 +1,6 @@
 //! The service over real iceoryx2, in-process, each test on its own prefix: lockstep pacing,
 //! published payloads, malformed commands, real-time command timeout.
 
-use std::path::PathBuf;
 use std::time::Duration;
 
 use iceoryx2::node::Node;
@@ -16,9 +15,7 @@ use sg_sim::command::servo_command;
 use sg_sim::{Pacing, SimConfig, SimService, StepOutcome};
 
 fn config(pacing: Pacing) -> SimConfig {
-    let setup_path =
-        PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../config/sim-finger-block.toml");
-    let setup = sg_config::load_robot_setup(&setup_path).expect("shipped setup");
+    let setup = sg_test_kit::fig7_setup();
     let world = setup.load_world().expect("loads").expect("a sim setup");
     let mut config = SimConfig::from_setup(&setup, world).expect("valid plane");
     config.pacing = pacing;

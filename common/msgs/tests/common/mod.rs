@@ -1,36 +1,35 @@
-//! Shared test helpers: a valid sample of every payload, and isolated iceoryx2 nodes.
+//! Shared test helpers: a valid sample of every payload (the driver samples and the action
+//! built on sg-test-kit's fixtures), and isolated iceoryx2 nodes.
 
 // Each test binary uses a different subset of these helpers.
 #![allow(dead_code)]
 
 use iceoryx2::prelude::*;
+use sg_geometry::ToolPose;
 use sg_msgs::{
-    ArmCommand, ArmState, CommandKind, DriverStatus, ExecutorState, ExecutorStatus, FtSample,
-    FtStatus, HfvcAction, ObjectEstimate, mode,
+    ActionStamp, ArmCommand, ArmState, CommandKind, ExecutorState, ExecutorStatus, FtSample,
+    HfvcAction, ObjectEstimate, PlannedControl, mode,
 };
 
+/// A moving arm: every field set (sg-test-kit's arm at rest, plus a twist).
 pub fn arm_state() -> ArmState {
-    ArmState {
-        seq: 7,
-        stamp_ns: 1_000_000,
+    let tool = ToolPose {
         position_m_in_base: [0.4, -0.1, 0.3],
         orientation_wxyz_in_base: [0.0, 1.0, 0.0, 0.0],
-        linear_velocity_m_s_in_base: [0.01, 0.0, -0.02],
-        angular_velocity_rad_s_in_base: [0.0, 0.0, 0.1],
-        status: DriverStatus::Running.as_u8(),
-        safety_mode: 0,
-    }
+    };
+    let mut m = sg_test_kit::arm_state_at(&tool, 7, 1_000_000);
+    m.linear_velocity_m_s_in_base = [0.01, 0.0, -0.02];
+    m.angular_velocity_rad_s_in_base = [0.0, 0.0, 0.1];
+    m
 }
 
+/// A non-zero wrench, the device counting on its own (sg-test-kit's sample, every field set).
 pub fn ft_sample() -> FtSample {
-    FtSample {
-        seq: 8,
-        stamp_ns: 1_000_500,
-        device_seq: 123_456,
-        force_n_in_tool: [1.0, -2.0, 5.0],
-        torque_n_m_in_tool: [0.01, 0.02, -0.03],
-        status: FtStatus::Ok.as_u8(),
-    }
+    let mut m = sg_test_kit::ft_sample(8, 1_000_500);
+    m.device_seq = 123_456;
+    m.force_n_in_tool = [1.0, -2.0, 5.0];
+    m.torque_n_m_in_tool = [0.01, 0.02, -0.03];
+    m
 }
 
 pub fn arm_command() -> ArmCommand {
@@ -57,28 +56,30 @@ pub fn object_estimate() -> ObjectEstimate {
     }
 }
 
-/// A valid action: 1 force axis, 2 velocity axes, `R_a` a rotation about the normal.
+/// A valid action: 1 force axis, 2 velocity axes, `R_a` a rotation about the normal, a
+/// four-letter mode (built by `HfvcAction::new`, through sg-test-kit).
 pub fn hfvc_action() -> HfvcAction {
-    let (letters, len) = mode::encode("mode", "ffsl").expect("valid mode");
     let (s, c) = 0.3_f64.sin_cos();
-    HfvcAction {
-        seq: 11,
-        stamp_ns: 1_003_000,
-        based_on_estimate_seq: 10,
-        estimate_object_pose_in_plane: [0.1, 0.05, 0.3],
-        estimate_hand_pose_in_plane: [0.12, 0.1, 0.3],
-        valid_for_ns: 50_000_000,
-        psi: 0.108_185,
-        characteristic_length_m: 0.15,
-        r_a: [[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]],
-        w_av: [0.01, 0.2, 0.0],
-        eta_af: [-3.5, 0.0, 0.0],
-        stage: 2,
-        mode: letters,
-        mode_len: len,
-        n_af: 1,
-        n_av: 2,
-    }
+    let mut action = sg_test_kit::hfvc_action(
+        &PlannedControl {
+            mode: "ffsl",
+            r_a: [[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]],
+            w_av: &[0.01, 0.2],
+            eta_af: &[-3.5],
+            psi: 0.108_185,
+            characteristic_length_m: 0.15,
+        },
+        &ActionStamp {
+            stamp_ns: 1_003_000,
+            valid_for_ns: 50_000_000,
+            stage: 2,
+            based_on_estimate_seq: 10,
+            estimate_object_pose_in_plane: [0.1, 0.05, 0.3],
+            estimate_hand_pose_in_plane: [0.12, 0.1, 0.3],
+        },
+    );
+    action.seq = 11;
+    action
 }
 
 pub fn executor_status() -> ExecutorStatus {

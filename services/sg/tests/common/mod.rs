@@ -4,14 +4,14 @@
 
 use std::process::{Command, Output};
 
-/// The workspace root: scene paths in the tests are relative to it.
-pub const WORKSPACE: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../..");
+/// The workspace root (sg-test-kit's): scene paths in the tests are relative to it.
+pub use sg_test_kit::workspace;
 
 /// Runs `sg ARGS` in the workspace root, without backtraces.
 pub fn sg(args: &[&str]) -> Output {
     Command::new(env!("CARGO_BIN_EXE_sg"))
         .args(args)
-        .current_dir(WORKSPACE)
+        .current_dir(workspace())
         .env_remove("RUST_BACKTRACE")
         .env_remove("RUST_LIB_BACKTRACE")
         .output()
