@@ -136,31 +136,10 @@ mod tests {
     use super::super::mode_match::{agree_by_feature, agree_by_position, tests::truth};
     use super::*;
 
-    const BLOCK: &str = r#"
-        kind = "task"
-        expected_final_world_from_object = { x_m = 0.0, y_m = 0.05, theta_rad = 0.3 }
-        [object]
-        vertices_m = [[-0.05, -0.05], [0.05, -0.05], [0.05, 0.05], [-0.05, 0.05]]
-        initial_world_from_object = { x_m = 0.0, y_m = 0.05, theta_rad = 0.0 }
-        [[environment]]
-        start_in_world_m = [-0.5, 0.0]
-        end_in_world_m = [0.5, 0.0]
-        [friction]
-        mu_object_environment = 0.8
-        mu_object_hand = 1.0
-        [hand.shape]
-        type = "point_finger"
-        [[stages]]
-        name = "pivot"
-        goal = { object_angular_velocity_rad_s = 0.1 }
-        end = { object_rotated_rad = 0.3 }
-        timeout_s = 10.0
-    "#;
-
     #[test]
     fn the_planners_contacts_are_matched_with_the_truths_by_feature() {
         let scene = TaskScene {
-            task: Task::from_toml_str(BLOCK).expect("task"),
+            task: Task::from_toml_str(sg_test_kit::FIG7_TASK_TOML).expect("task"),
         };
         // Finger on the top face: e1 right corner, e2 left corner, h1 the top edge.
         let ids = scene
