@@ -27,6 +27,6 @@ pub mod testing;
 
 pub use clock::{Clock, ManualClock, MonotonicClock, monotonic_now_ns};
 pub use context::{CleanupReport, IpcContext, IpcError, PREFIX_ENV};
-pub use process::{IpcFlags, ServiceFlags, TaskFlag};
+pub use process::{IpcFlags, PollFlags, ServiceFlags, TaskFlag};
 pub use shutdown::Shutdown;
 pub use stats::{Histogram, LoopStats, Percentiles, WindowSummary};

@@ -37,6 +37,24 @@ impl TaskFlag {
     }
 }
 
+/// The polling flag of a service loop, with the service's own default (`DEFAULT_US`): how
+/// long the loop sleeps between polls that found nothing new. The defaults differ on purpose
+/// (the executor and the planner poll at 100 µs, the estimator at 150 µs), so the default is a
+/// parameter of the one flag block.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::Args)]
+pub struct PollFlags<const DEFAULT_US: u64> {
+    /// Sleep between polls while no new input comes, microseconds (0 spins).
+    #[arg(long, value_name = "N", default_value_t = DEFAULT_US)]
+    pub poll_interval_us: u64,
+}
+
+impl<const DEFAULT_US: u64> PollFlags<DEFAULT_US> {
+    /// The sleep between polls.
+    pub fn interval(&self) -> std::time::Duration {
+        std::time::Duration::from_micros(self.poll_interval_us)
+    }
+}
+
 /// The iceoryx2 flags of a service binary (part of [`ServiceFlags`]).
 #[derive(Debug, Clone, Default, PartialEq, Eq, clap::Args)]
 pub struct IpcFlags {

@@ -3,7 +3,7 @@
 use std::time::Duration;
 
 use clap::{Parser, ValueEnum};
-use sg_ipc::ServiceFlags;
+use sg_ipc::{PollFlags, ServiceFlags};
 
 use crate::service::{ClockSource, ServiceOptions};
 
@@ -28,9 +28,9 @@ pub struct Cli {
     /// With --wait-for-action: the longest wait for a fresh action once the newest expired (s).
     #[arg(long, value_name = "S", default_value_t = 10.0, value_parser = positive_seconds)]
     pub planner_wait_s: f64,
-    /// Sleep between polls while no state comes, microseconds (0 spins).
-    #[arg(long, value_name = "N", default_value_t = 100)]
-    pub poll_interval_us: u64,
+    /// `--poll-interval-us` (default 100).
+    #[command(flatten)]
+    pub poll: PollFlags<100>,
     /// Shut down (hold, then Stop) after answering N states.
     #[arg(long, value_name = "N")]
     pub max_ticks: Option<u64>,
@@ -57,7 +57,7 @@ impl Cli {
             arm_at_start: self.arm,
             wait_for_action: self.wait_for_action,
             planner_wait: Duration::from_secs_f64(self.planner_wait_s),
-            poll_interval: Duration::from_micros(self.poll_interval_us),
+            poll_interval: self.poll.interval(),
             max_ticks: self.max_ticks,
         }
     }

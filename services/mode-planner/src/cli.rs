@@ -3,7 +3,7 @@
 use std::time::Duration;
 
 use clap::Parser;
-use sg_ipc::{ServiceFlags, TaskFlag};
+use sg_ipc::{PollFlags, ServiceFlags, TaskFlag};
 
 use crate::service::ServiceOptions;
 
@@ -20,9 +20,9 @@ pub struct Cli {
     /// Debug: sleep N ms in every cycle that plans (a slow planner; the servo must not notice).
     #[arg(long, value_name = "N", default_value_t = 0)]
     pub plan_delay_ms: u64,
-    /// Sleep between polls while no estimate comes, microseconds.
-    #[arg(long, value_name = "N", default_value_t = 100)]
-    pub poll_interval_us: u64,
+    /// `--poll-interval-us` (default 100).
+    #[command(flatten)]
+    pub poll: PollFlags<100>,
     /// Print one line per planning cycle, not only changes.
     #[arg(long)]
     pub verbose: bool,
@@ -34,7 +34,7 @@ impl Cli {
     pub fn service_options(&self) -> ServiceOptions {
         ServiceOptions {
             plan_delay: Duration::from_millis(self.plan_delay_ms),
-            poll_interval: Duration::from_micros(self.poll_interval_us),
+            poll_interval: self.poll.interval(),
             verbose: self.verbose,
         }
     }

@@ -1,9 +1,7 @@
 //! The command line of the `sg-pose-estimator` binary (parsed here so tests can check it).
 
-use std::time::Duration;
-
 use clap::{Parser, ValueEnum};
-use sg_ipc::{ServiceFlags, TaskFlag};
+use sg_ipc::{PollFlags, ServiceFlags, TaskFlag};
 
 use crate::fusion::DEFAULT_BLEND_GAIN;
 use crate::kinematics::Priority;
@@ -31,9 +29,9 @@ pub struct Cli {
     /// (the environment is rigid) or all alike (the paper's plain least squares).
     #[arg(long, value_enum, default_value_t = PriorityArg::EnvironmentFirst)]
     pub priority: PriorityArg,
-    /// Sleep between polls while no state comes, microseconds (0 spins).
-    #[arg(long, value_name = "N", default_value_t = 150)]
-    pub poll_interval_us: u64,
+    /// `--poll-interval-us` (default 150).
+    #[command(flatten)]
+    pub poll: PollFlags<150>,
 }
 
 /// `--priority` values.
@@ -59,7 +57,7 @@ impl Cli {
     #[must_use]
     pub fn service_options(&self) -> ServiceOptions {
         ServiceOptions {
-            poll_interval: Duration::from_micros(self.poll_interval_us),
+            poll_interval: self.poll.interval(),
             measurement_topic: self.measurement_topic.clone(),
             log_modes: true,
         }
