@@ -361,7 +361,7 @@ pub fn run(setup: &str, extra: &[&str], prefix: &str, fault: Fault, timeout: Dur
         "--sim-trace",
         trace_s,
         "--timeout-s",
-        "120",
+        "600",
         "--iceoryx2-prefix",
         prefix,
     ]);

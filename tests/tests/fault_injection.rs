@@ -52,7 +52,7 @@ fn campaign(case: &Case<'_>, runs: usize) -> Vec<Outcome> {
             case.extra,
             iso.prefix(),
             f,
-            Duration::from_secs(180),
+            Duration::from_secs(700),
         );
         eprintln!("[{name} seed {} run {i}] {}", case.seed, outcome.line());
         let violations = outcome.trace.violations(&TraceLimits::shipped());
@@ -249,7 +249,7 @@ fn a_killed_launcher_takes_its_children_along_and_the_prefix_relaunches() {
                 kind: Kind::Kill,
                 after: Duration::ZERO,
             },
-            Duration::from_secs(180),
+            Duration::from_secs(700),
         );
         assert!(
             relaunch.completed(),

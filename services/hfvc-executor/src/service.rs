@@ -47,10 +47,10 @@ pub const SHUTDOWN_HOLD_TICKS: u32 = 20;
 /// Longest hold phase after a shutdown request (when states stop coming).
 pub const SHUTDOWN_HOLD_TIME: Duration = Duration::from_millis(50);
 /// On the driver's clock (lockstep simulation) the states come as fast as the executor answers
-/// them, so the hold phase and the Stop's wait are decided by count, and a wall-clock bound
-/// would make a run's last ticks depend on the machine's load: this cap only guards against a
-/// simulator that died.
-pub const LOCKSTEP_SHUTDOWN_CAP: Duration = Duration::from_secs(1);
+/// them, so the hold phase and the Stop's wait are decided by count, and a bound on their total
+/// wall time would make a run's last ticks depend on the machine's load: the phase ends early
+/// only when no state came for this long (a simulator that died).
+pub const LOCKSTEP_SHUTDOWN_STALL: Duration = Duration::from_millis(250);
 /// How often the publishers refresh their connections while no state comes, so a late
 /// subscriber (recorder, launcher) gets the history sample.
 const CONNECTION_REFRESH: Duration = Duration::from_millis(10);
@@ -321,8 +321,8 @@ impl<C: Clock> ExecutorService<C> {
     /// (`HoldReason::ShuttingDown`) for [`SHUTDOWN_HOLD_TICKS`] states or
     /// [`SHUTDOWN_HOLD_TIME`], whichever comes first, then send one Stop (answering the next
     /// state if one comes within two servo periods, else the last one answered). On the
-    /// driver's clock both waits are [`LOCKSTEP_SHUTDOWN_CAP`] instead, so a lockstep run ends
-    /// on the same tick whatever the load.
+    /// driver's clock both end only after [`LOCKSTEP_SHUTDOWN_STALL`] without a state instead,
+    /// so a lockstep run ends on the same tick whatever the load.
     ///
     /// # Errors
     ///
@@ -331,22 +331,25 @@ impl<C: Clock> ExecutorService<C> {
         self.executor.begin_shutdown();
         self.shutting_down = true;
         let simulated_clock = self.options.clock == ClockSource::Driver;
-        let hold_time = if simulated_clock {
-            LOCKSTEP_SHUTDOWN_CAP
-        } else {
-            SHUTDOWN_HOLD_TIME
-        };
         let start = Instant::now();
+        let mut last_state = start;
         let mut holds = 0;
-        while holds < SHUTDOWN_HOLD_TICKS && start.elapsed() < hold_time {
+        while holds < SHUTDOWN_HOLD_TICKS
+            && if simulated_clock {
+                last_state.elapsed() < LOCKSTEP_SHUTDOWN_STALL
+            } else {
+                start.elapsed() < SHUTDOWN_HOLD_TIME
+            }
+        {
             if self.step()?.answered_state_seq.is_some() {
                 holds += 1;
+                last_state = Instant::now();
             } else {
                 self.idle_wait();
             }
         }
         let wait_for_state = if simulated_clock {
-            LOCKSTEP_SHUTDOWN_CAP
+            LOCKSTEP_SHUTDOWN_STALL
         } else {
             Duration::from_nanos(self.period_ns.saturating_mul(2))
         };
