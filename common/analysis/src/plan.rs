@@ -509,12 +509,7 @@ mod tests {
     use super::*;
     use sg_mechanics::{PlanStatus, Rejection};
 
-    fn scene(name: &str) -> Scene {
-        let path = Path::new(env!("CARGO_MANIFEST_DIR"))
-            .join("../../config/scenes")
-            .join(name);
-        load_scene(&path).expect("the shipped scene loads")
-    }
+    use crate::scene_file::shipped_scene as scene;
 
     fn p1_json() -> String {
         let scene = scene("cube_palm_p1_pivot_e2.json");

@@ -60,3 +60,12 @@ pub fn load_scene(path: &Path) -> Result<Scene, SceneFileError> {
         source,
     })
 }
+
+/// A scene shipped in `config/scenes/` (the unit tests' fixture; one loader for every module).
+#[cfg(test)]
+pub(crate) fn shipped_scene(name: &str) -> Scene {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../../config/scenes")
+        .join(name);
+    load_scene(&path).expect("the shipped scene loads")
+}

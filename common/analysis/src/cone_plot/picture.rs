@@ -675,15 +675,8 @@ impl ConePicture {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::scene_file::load_scene;
-    use std::path::Path;
 
-    fn scene(name: &str) -> Scene {
-        let path = Path::new(env!("CARGO_MANIFEST_DIR"))
-            .join("../../config/scenes")
-            .join(name);
-        load_scene(&path).expect("the shipped scene loads")
-    }
+    use crate::scene_file::shipped_scene as scene;
 
     fn close(a: Vector2<f64>, b: Vector2<f64>, tol: f64) -> bool {
         (a.x - b.x).abs() <= tol && (a.y - b.y).abs() <= tol
